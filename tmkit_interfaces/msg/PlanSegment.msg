@@ -1,0 +1,11 @@
+# One executable piece of a plan step: a motion, or a reparent of a frame.
+
+uint8 MOTION = 0                     # follow `trajectory`
+uint8 REPARENT = 1                   # move `frame` under `new_parent`, keeping its absolute pose
+
+uint8 kind                           # MOTION or REPARENT
+trajectory_msgs/JointTrajectory trajectory  # MOTION: waypoints over the moved variables (joint_names);
+                                            # positions rad or m, velocities rad/s, accelerations rad/s²,
+                                            # time_from_start from the start of this segment
+string frame                         # REPARENT: the frame to move (e.g. a grasped object)
+string new_parent                    # REPARENT: its new parent frame (e.g. a gripper frame)
