@@ -34,7 +34,7 @@ setup: $(STAMPS)/workspace
 #    wheels' CMake exports repaired for this interpreter.
 $(STAMPS)/deps: requirements.lock scripts/fix_cmake_exports.py
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/python -m pip install --quiet --no-deps -r requirements.lock
+	flock $(VENV)/.setup.lock $(VENV)/bin/python -m pip install --quiet --no-deps -r requirements.lock
 	$(VENV)/bin/python -m pip check
 	$(VENV)/bin/python scripts/fix_cmake_exports.py $(VENV)
 	@mkdir -p $(STAMPS) && touch $@
@@ -47,7 +47,7 @@ $(STAMPS)/core: $(STAMPS)/deps pyproject.toml
 # 3. The colcon workspace: interface packages and nodes. Rebuilt when any of their
 #    files changes (colcon itself then rebuilds only what changed).
 $(STAMPS)/workspace: $(STAMPS)/core $(ROS_PACKAGE_FILES)
-	$(ENV) colcon --log-base log build --base-paths $(ROS_PACKAGE_DIRS) \
+	$(ENV) flock $(VENV)/.setup.lock colcon --log-base log build --base-paths $(ROS_PACKAGE_DIRS) \
 		--build-base build --install-base install \
 		--event-handlers console_stderr- \
 		--cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE=$$VIRTUAL_ENV/bin/python
@@ -66,8 +66,8 @@ unit: setup
 integration: setup
 	$(ENV) pytest test/integration $(PYTEST_ARGS)
 
-test: setup lint
-	$(ENV) pytest test $(PYTEST_ARGS)
+test: setup
+	scripts/run_tests.sh $(PYTEST_ARGS)
 
 demo: setup
 	$(ENV) tmkit demo $(DEMO)

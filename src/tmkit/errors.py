@@ -55,9 +55,7 @@ class SourceLocation:
         return f"    {text}\n    {' ' * max(0, caret_col - 1)}{marks}"
 
 
-def location_in_text(
-    file: str | Path, text: str, offset: int, length: int = 1
-) -> SourceLocation:
+def location_in_text(file: str | Path, text: str, offset: int, length: int = 1) -> SourceLocation:
     """The :class:`SourceLocation` of character ``offset`` (0-based) in ``text``."""
     offset = max(0, min(offset, len(text)))
     line = text.count("\n", 0, offset) + 1

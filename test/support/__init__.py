@@ -1,0 +1,1 @@
+"""Helpers shared by the tests: ROS 2 isolation and real node processes."""

@@ -1,0 +1,1 @@
+"""The planner node: serves the task-motion plan action for registered domains."""

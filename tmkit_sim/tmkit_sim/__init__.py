@@ -1,0 +1,1 @@
+"""The MuJoCo simulation node standing in for the Rethink Baxter."""
