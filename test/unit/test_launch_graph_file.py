@@ -190,7 +190,8 @@ def test_missing_fields_name_the_entry_and_the_field(tmp_path: Path) -> None:
 
 
 def test_node_names_are_unique_and_valid(tmp_path: Path) -> None:
-    twice = "nodes:\n  - {name: a, package: p, executable: e}\n  - {name: a, package: p, executable: e}\n"
+    entry = "  - {name: a, package: p, executable: e}\n"
+    twice = "nodes:\n" + entry + entry
     error = error_of(write(tmp_path, twice))
     assert "defined twice (first at line 2)" in error.message
     assert error.location is not None and error.location.line == 3

@@ -107,7 +107,28 @@ def format_param_value(value: ParamValue) -> str:
     if isinstance(value, float):
         if not math.isfinite(value):
             raise ValueError(f"parameter value {value} is not finite")
-        text = repr(value)
-        return text if any(c in text for c in ".eE") else text + ".0"
-    # A JSON string is a YAML double-quoted scalar: escapes keep every character.
-    return json.dumps(value, ensure_ascii=False)
+        # YAML 1.1 wants a dot in the mantissa (and a signed exponent, as repr gives).
+        mantissa, e, exponent = repr(value).partition("e")
+        return (mantissa if "." in mantissa else mantissa + ".0") + e + exponent
+    # A JSON string is a YAML double-quoted scalar; characters YAML does not allow in
+    # its input (control characters, DEL, C1) are escaped, so every string reads back.
+    return "".join(
+        c if _yaml_printable(c) else _escape(c) for c in json.dumps(value, ensure_ascii=False)
+    )
+
+
+def _yaml_printable(char: str) -> bool:
+    code = ord(char)
+    # NEL, LINE and PARAGRAPH SEPARATOR are line breaks to YAML 1.1: escaped too.
+    return (
+        0x20 <= code <= 0x7E
+        or code in (0x09, 0x0A, 0x0D)
+        or (0xA0 <= code <= 0xD7FF and code not in (0x2028, 0x2029))
+        or 0xE000 <= code <= 0xFFFD
+        or code >= 0x10000
+    )
+
+
+def _escape(char: str) -> str:
+    code = ord(char)
+    return f"\\u{code:04x}" if code <= 0xFFFF else f"\\U{code:08x}"

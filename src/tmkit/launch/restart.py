@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import signal
 from dataclasses import dataclass
 
@@ -51,8 +52,11 @@ class RestartDecision:
 def backoff_delay(policy: RestartPolicy, restarts_done: int) -> float:
     """The wait before restart number ``restarts_done + 1``: ``backoff`` doubled per
     earlier restart, at most ``backoff_max`` (s)."""
-    delay = policy.backoff * 2.0 ** min(restarts_done, 64)
-    return min(delay, policy.backoff_max) if policy.backoff > 0 else 0.0
+    try:
+        delay = math.ldexp(policy.backoff, restarts_done)  # backoff * 2**restarts_done
+    except OverflowError:
+        delay = math.inf
+    return min(delay, policy.backoff_max)
 
 
 def decide_restart(policy: RestartPolicy, failed: bool, restarts_done: int) -> RestartDecision:

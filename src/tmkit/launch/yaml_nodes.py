@@ -169,9 +169,10 @@ def _scalar(doc: YamlDocument, node: yaml.Node, what: str, tags: Sequence[str]) 
         # YAML 1.1 (PyYAML) reads a plain 1e3 as a string; YAML 1.2 and ROS read a number.
         node = yaml.ScalarNode(_FLOAT, node.value, node.start_mark, node.end_mark)
     if not isinstance(node, yaml.ScalarNode) or node.tag not in tags:
-        wanted = {_STR: "a string", _INT: "an integer", _FLOAT: "a number", _BOOL: "true or false"}
-        shown = [t for t in tags if not (t == _INT and _FLOAT in tags)]
-        expected = " or ".join(wanted[t] for t in shown)
+        wanted = {_STR: "a string", _INT: "an integer", _FLOAT: "a number", _BOOL: "a boolean"}
+        shown = [wanted[t] for t in tags if not (t == _INT and _FLOAT in tags)]
+        expected = " or ".join([", ".join(shown[:-1]), shown[-1]] if len(shown) > 1 else shown)
+        expected = "true or false" if tags == (_BOOL,) else expected
         hint = " (quote it to make it a string)" if _STR in tags and len(tags) == 1 else ""
         raise doc.error(node, f"{what} must be {expected}, not {_kind(node)}{hint}")
     try:
