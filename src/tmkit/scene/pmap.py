@@ -1,0 +1,271 @@
+"""A persistent (immutable) hash map: a hash array mapped trie (HAMT).
+
+``m.set(k, v)`` and ``m.delete(k)`` return a new map and leave ``m`` unchanged. The new
+map shares every node off the path to ``k`` with the old one (path copying), so a
+change costs O(log₃₂ n) time and memory — a few small tuples — and values are never
+copied. Old maps stay valid for as long as anyone holds them; that is what lets the
+planner backtrack through old scene graphs for free.
+
+Iteration order follows the hashes and is not meaningful; callers that need an order
+keep it themselves (the scene graph orders frames by its tree).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from typing import Generic, TypeVar, cast, overload
+
+K = TypeVar("K")
+V = TypeVar("V")
+D = TypeVar("D")
+
+_BITS = 5
+_MASK = (1 << _BITS) - 1
+_HASH_BITS = 64
+_MISSING = object()
+
+
+class _Leaf:
+    """One key and its value, with the key's hash."""
+
+    __slots__ = ("hash", "key", "value")
+
+    def __init__(self, hash_: int, key: object, value: object) -> None:
+        self.hash = hash_
+        self.key = key
+        self.value = value
+
+
+class _Collision:
+    """Leaves whose keys have the same full hash."""
+
+    __slots__ = ("hash", "leaves")
+
+    def __init__(self, hash_: int, leaves: tuple[_Leaf, ...]) -> None:
+        self.hash = hash_
+        self.leaves = leaves
+
+
+class _Branch:
+    """An inner node: ``bitmap`` has a bit set for each of the 32 slots in use."""
+
+    __slots__ = ("bitmap", "children")
+
+    def __init__(self, bitmap: int, children: tuple[_Node, ...]) -> None:
+        self.bitmap = bitmap
+        self.children = children
+
+
+_Node = _Leaf | _Collision | _Branch
+_EMPTY_BRANCH = _Branch(0, ())
+
+
+def _hash(key: object) -> int:
+    return hash(key) & ((1 << _HASH_BITS) - 1)
+
+
+def _slot(bitmap: int, bit: int) -> int:
+    return (bitmap & (bit - 1)).bit_count()
+
+
+def _node_hash(node: _Leaf | _Collision) -> int:
+    return node.hash
+
+
+def _merge(a: _Leaf | _Collision, b: _Leaf, shift: int) -> _Node:
+    """The smallest subtree holding ``a`` and ``b`` (different keys) below ``shift``."""
+    ha, hb = _node_hash(a), b.hash
+    if ha == hb or shift >= _HASH_BITS:
+        leaves = a.leaves if isinstance(a, _Collision) else (a,)
+        return _Collision(ha, (*leaves, b))
+    ia, ib = (ha >> shift) & _MASK, (hb >> shift) & _MASK
+    if ia == ib:
+        return _Branch(1 << ia, (_merge(a, b, shift + _BITS),))
+    first, second = (a, b) if ia < ib else (b, a)
+    return _Branch((1 << ia) | (1 << ib), (first, second))
+
+
+def _find(node: _Node, h: int, key: object) -> object:
+    shift = 0
+    while True:
+        if isinstance(node, _Branch):
+            bit = 1 << ((h >> shift) & _MASK)
+            if not node.bitmap & bit:
+                return _MISSING
+            node = node.children[_slot(node.bitmap, bit)]
+            shift += _BITS
+        elif isinstance(node, _Leaf):
+            return node.value if node.hash == h and node.key == key else _MISSING
+        else:
+            for leaf in node.leaves:
+                if leaf.key == key:
+                    return leaf.value
+            return _MISSING
+
+
+def _assoc(node: _Node, shift: int, leaf: _Leaf) -> tuple[_Node, bool]:
+    """``node`` with ``leaf`` set; and whether the key is new."""
+    if isinstance(node, _Branch):
+        bit = 1 << ((leaf.hash >> shift) & _MASK)
+        index = _slot(node.bitmap, bit)
+        children = node.children
+        if not node.bitmap & bit:
+            return _Branch(node.bitmap | bit, (*children[:index], leaf, *children[index:])), True
+        child, added = _assoc(children[index], shift + _BITS, leaf)
+        return _Branch(node.bitmap, (*children[:index], child, *children[index + 1 :])), added
+    if isinstance(node, _Leaf):
+        if node.hash == leaf.hash and node.key == leaf.key:
+            return leaf, False
+        return _merge(node, leaf, shift), True
+    if node.hash == leaf.hash:
+        for i, old in enumerate(node.leaves):
+            if old.key == leaf.key:
+                return _Collision(node.hash, (*node.leaves[:i], leaf, *node.leaves[i + 1 :])), False
+        return _Collision(node.hash, (*node.leaves, leaf)), True
+    return _merge(node, leaf, shift), True
+
+
+def _dissoc(node: _Node, shift: int, h: int, key: object) -> _Node | None:
+    """``node`` without ``key`` (``None`` when nothing is left); ``node`` itself if absent."""
+    if isinstance(node, _Leaf):
+        return None if node.hash == h and node.key == key else node
+    if isinstance(node, _Collision):
+        leaves = tuple(leaf for leaf in node.leaves if leaf.key != key)
+        if len(leaves) == len(node.leaves):
+            return node
+        return leaves[0] if len(leaves) == 1 else _Collision(node.hash, leaves)
+    bit = 1 << ((h >> shift) & _MASK)
+    if not node.bitmap & bit:
+        return node
+    index = _slot(node.bitmap, bit)
+    child = node.children[index]
+    new_child = _dissoc(child, shift + _BITS, h, key)
+    if new_child is child:
+        return node
+    children = node.children
+    if new_child is None:
+        bitmap = node.bitmap & ~bit
+        rest = (*children[:index], *children[index + 1 :])
+        if not rest:
+            return None
+        if len(rest) == 1 and not isinstance(rest[0], _Branch):
+            return rest[0]  # a lone leaf moves up: the trie stays canonical
+        return _Branch(bitmap, rest)
+    if len(children) == 1 and not isinstance(new_child, _Branch):
+        return new_child
+    return _Branch(node.bitmap, (*children[:index], new_child, *children[index + 1 :]))
+
+
+def _build(leaves: list[_Leaf], shift: int) -> _Node:
+    """The trie of ``leaves`` (distinct keys) below ``shift``, as repeated sets would give."""
+    if len(leaves) == 1:
+        return leaves[0]
+    first = leaves[0].hash
+    if shift >= _HASH_BITS or all(leaf.hash == first for leaf in leaves):
+        return _Collision(first, tuple(leaves))
+    groups: dict[int, list[_Leaf]] = {}
+    for leaf in leaves:
+        groups.setdefault((leaf.hash >> shift) & _MASK, []).append(leaf)
+    bitmap = 0
+    children = []
+    for index in sorted(groups):
+        bitmap |= 1 << index
+        children.append(_build(groups[index], shift + _BITS))
+    return _Branch(bitmap, tuple(children))
+
+
+def _walk(node: _Node | None) -> Iterator[_Leaf]:
+    if node is None:
+        return
+    stack: list[_Node] = [node]
+    while stack:
+        top = stack.pop()
+        if isinstance(top, _Leaf):
+            yield top
+        elif isinstance(top, _Collision):
+            yield from top.leaves
+        else:
+            stack.extend(reversed(top.children))
+
+
+class PMap(Generic[K, V]):
+    """An immutable mapping with cheap modified copies (see the module docstring)."""
+
+    __slots__ = ("_root", "_size")
+
+    def __init__(self, _root: _Node | None = None, _size: int = 0) -> None:
+        self._root = _root
+        self._size = _size
+
+    @classmethod
+    def from_items(cls, items: Iterable[tuple[K, V]]) -> PMap[K, V]:
+        """A map of ``items`` (a later duplicate key wins), built in one pass."""
+        unique = dict(items)
+        if not unique:
+            return cls()
+        leaves = [_Leaf(_hash(key), key, value) for key, value in unique.items()]
+        return cls(_build(leaves, 0), len(leaves))
+
+    def __len__(self) -> int:
+        return self._size
+
+    def __contains__(self, key: object) -> bool:
+        return self._root is not None and _find(self._root, _hash(key), key) is not _MISSING
+
+    def __getitem__(self, key: K) -> V:
+        value = _MISSING if self._root is None else _find(self._root, _hash(key), key)
+        if value is _MISSING:
+            raise KeyError(key)
+        return cast(V, value)
+
+    @overload
+    def get(self, key: K) -> V | None: ...
+    @overload
+    def get(self, key: K, default: D) -> V | D: ...
+    def get(self, key: K, default: object = None) -> object:
+        value = _MISSING if self._root is None else _find(self._root, _hash(key), key)
+        return default if value is _MISSING else value
+
+    def set(self, key: K, value: V) -> PMap[K, V]:
+        """A map with ``key`` bound to ``value``; this one is unchanged."""
+        root = self._root if self._root is not None else _EMPTY_BRANCH
+        new_root, added = _assoc(root, 0, _Leaf(_hash(key), key, value))
+        return PMap(new_root, self._size + added)
+
+    def delete(self, key: K) -> PMap[K, V]:
+        """A map without ``key`` (``KeyError`` when it is absent); this one is unchanged."""
+        if self._root is None:
+            raise KeyError(key)
+        new_root = _dissoc(self._root, 0, _hash(key), key)
+        if new_root is self._root:
+            raise KeyError(key)
+        return PMap(new_root, self._size - 1)
+
+    def __iter__(self) -> Iterator[K]:
+        for leaf in _walk(self._root):
+            yield cast(K, leaf.key)
+
+    def keys(self) -> Iterator[K]:
+        return iter(self)
+
+    def values(self) -> Iterator[V]:
+        for leaf in _walk(self._root):
+            yield cast(V, leaf.value)
+
+    def items(self) -> Iterator[tuple[K, V]]:
+        for leaf in _walk(self._root):
+            yield cast(K, leaf.key), cast(V, leaf.value)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, PMap):
+            return NotImplemented
+        if self._size != other._size:
+            return False
+        return all(key in other and other[key] == value for key, value in self.items())
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{k!r}: {v!r}" for k, v in list(self.items())[:5])
+        more = ", ..." if self._size > 5 else ""
+        return f"PMap({{{shown}{more}}})"
