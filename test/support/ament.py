@@ -111,6 +111,8 @@ parser.add_argument("--ignore", action="append", default=[])  # SIGINT, SIGTERM
 parser.add_argument("--helper", action="store_true")
 parser.add_argument("--pid-file", default=None)
 parser.add_argument("--no-newline", action="store_true")
+parser.add_argument("--touch", default=None)  # create this file after --touch-after s
+parser.add_argument("--touch-after", type=float, default=0.0)
 args, rest = parser.parse_known_args()
 
 pids = [os.getpid()]
@@ -136,6 +138,9 @@ if args.no_newline:
     sys.stdout.flush()
 start = time.monotonic()
 while not stopping:
+    if args.touch and time.monotonic() - start >= args.touch_after:
+        open(args.touch, "w").close()
+        args.touch = None
     if args.exit_after is not None and time.monotonic() - start >= args.exit_after:
         sys.exit(args.exit_code)
     time.sleep(0.01)
