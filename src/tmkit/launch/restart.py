@@ -70,6 +70,7 @@ def decide_restart(policy: RestartPolicy, failed: bool, restarts_done: int) -> R
     if restarts_done >= policy.max_restarts:
         if policy.max_restarts == 0:
             return RestartDecision(None, "its restart policy allows no restarts")
-        plural = "" if policy.max_restarts == 1 else "s"
-        return RestartDecision(None, f"its {policy.max_restarts} restart{plural} are spent")
+        if policy.max_restarts == 1:
+            return RestartDecision(None, "its 1 restart is spent")
+        return RestartDecision(None, f"its {policy.max_restarts} restarts are spent")
     return RestartDecision(backoff_delay(policy, restarts_done))
