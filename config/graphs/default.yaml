@@ -1,0 +1,23 @@
+# The default TMKit node graph: `tmkit launch` (no FILE) starts it, and so does
+#   ros2 launch launch/graph.launch.py            (on a full ROS 2 install)
+# Every key is described in src/tmkit/launch/graph_file.py. Paths are relative to this
+# file. The nodes of the other layers (scene, planner, controller, simulator) join this
+# file as their packages gain executables.
+shutdown:
+  sigint_timeout: 5.0    # s after SIGINT before SIGTERM
+  sigterm_timeout: 5.0   # s after SIGTERM before SIGKILL
+nodes:
+  # Every topic of the graph into one MCAP file (out/recording.mcap, relative to the
+  # directory tmkit launch runs in; never overwritten). Starts first, so it hears
+  # everything the other nodes publish from their first message on.
+  - name: recorder
+    package: tmkit_bag
+    executable: recorder
+    param_files: [../recorder.yaml]
+    ready:
+      node: true
+      timeout: 30.0
+    # A killed recorder leaves its file readable up to its last chunk; the restarted
+    # one continues in a new file (run_1.mcap, ...).
+    restart: {policy: on-failure, max_restarts: 3, backoff: 1.0, backoff_max: 10.0}
+    required: true
