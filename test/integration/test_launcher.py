@@ -350,3 +350,25 @@ def test_check_resolves_the_default_graph_without_starting_it(
     assert lines[3].strip() == (
         f"{prefix}/lib/demo_pkg/demo_node --ros-args -r __node:=a -r __ns:=/ns"
     )
+
+
+def test_a_domain_id_dds_cannot_use_is_refused(
+    tmp_path: Path, node_env: dict[str, str], prefix: Path
+) -> None:
+    (tmp_path / "graph.yaml").write_text(
+        "nodes:\n  - {name: a, package: demo_pkg, executable: demo_node}\n"
+    )
+    env = {**with_prefix(node_env, prefix), "ROS_DOMAIN_ID": "999"}
+    result = subprocess.run(  # noqa: PLW1510 (the status is checked below)
+        [sys.executable, "-m", "tmkit.cli.main", "launch", "graph.yaml"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=tmp_path,
+    )
+    assert result.returncode == 1
+    assert result.stderr == (
+        "tmkit launch: error: ROS_DOMAIN_ID='999' cannot be used\n"
+        "expected an integer from 0 to 232 (DDS ports run out above it)\n"
+    )

@@ -277,50 +277,50 @@ VALID_SMALL = (
 )
 
 
-@settings(
-    max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
-)
-@given(
-    position=st.integers(min_value=0, max_value=len(VALID_SMALL)),
-    cut=st.integers(min_value=0, max_value=12),
-    insert=st.sampled_from(
-        [
-            "",
-            ":",
-            "[",
-            "{",
-            "-",
-            " ",
-            "\n",
-            "'",
-            "*",
-            "&a",
-            "!!python/object:os.system",
-            "\t",
-            "\xff",
-            "1e999",
-            ".nan",
-            "9" * 30,
-            "~",
-            "null",
-            "<<: *a",
-            "%YAML 1.1\n",
-        ]
-    ),
-)
-def test_mutated_graph_files_fail_only_with_launch_errors(
-    tmp_path: Path, position: int, cut: int, insert: str
-) -> None:
+MUTATIONS = st.sampled_from(
+    ["", ":", "[", "{", "-", " ", "\n", "'", "*", "&a", "!!python/object:os.system", "\t",
+     "\xff", "1e999", ".nan", "9" * 30, "~", "null", "<<: *a", "%YAML 1.1\n", "\x00"]
+)  # fmt: skip
+POSITIONS = st.integers(min_value=0, max_value=len(VALID_SMALL))
+
+
+def check_mutation(directory: Path, position: int, cut: int, insert: str) -> None:
+    """The mutated file either reads or fails with a LaunchError, within 1 s."""
     text = VALID_SMALL[:position] + insert + VALID_SMALL[position + cut :]
-    path = tmp_path / "fuzz.yaml"
-    path.write_bytes(text.encode("utf-8", errors="surrogateescape").replace(b"\xc3\xbf", b"\xff"))
+    path = directory / "fuzz.yaml"
+    # "\xff" stands for the byte 0xff (not valid UTF-8), not the character U+00FF.
+    path.write_bytes(text.encode("utf-8").replace(b"\xc3\xbf", b"\xff"))
     start = time.monotonic()
     try:
         read_graph(path)
     except LaunchError as error:
-        assert error.location is None or error.location.file in (str(path), str(path.parent))
+        assert error.location is None or error.location.file == str(path)
         assert str(error)
     assert time.monotonic() - start < 1.0
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))
+@given(position=POSITIONS, cut=st.integers(0, 12), insert=MUTATIONS)
+def test_mutated_graph_files_fail_only_with_launch_errors(
+    tmp_path: Path, position: int, cut: int, insert: str
+) -> None:
+    check_mutation(tmp_path, position, cut, insert)
+
+
+@pytest.mark.slow
+@settings(max_examples=100_000, deadline=None, suppress_health_check=list(HealthCheck))
+@given(
+    position=POSITIONS,
+    cut=st.integers(0, 40),
+    insert=MUTATIONS
+    | st.text(max_size=40)
+    | st.binary(max_size=20).map(lambda b: b.decode("latin-1")),
+)
+def test_many_mutated_graph_files_fail_only_with_launch_errors(
+    tmp_path: Path, position: int, cut: int, insert: str
+) -> None:
+    """The long run (issue 8): 10^5 mutations, text and bytes included."""
+    check_mutation(tmp_path, position, cut, insert)
 
 
 def test_every_node_key_is_documented_in_the_module_docstring() -> None:

@@ -345,7 +345,8 @@ def test_an_executable_that_cannot_run_is_reported(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("count", [1, 3])
-def test_no_child_outlives_a_run(tmp_path: Path, count: int) -> None:
+def test_no_child_or_file_descriptor_outlives_a_run(tmp_path: Path, count: int) -> None:
+    fds_before = len(os.listdir("/proc/self/fd"))
     collector = Collector()
     names = [f"n{i}" for i in range(count)]
     nodes = "".join(node_yaml(n, ["--pid-file", str(tmp_path / "pids")]) for n in names)
@@ -353,3 +354,4 @@ def test_no_child_outlives_a_run(tmp_path: Path, count: int) -> None:
     pids = [int(p) for p in (tmp_path / "pids").read_text().split()]
     assert len(pids) == count
     assert not any(process_alive(p) for p in pids)
+    assert len(os.listdir("/proc/self/fd")) == fds_before

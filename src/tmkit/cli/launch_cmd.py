@@ -6,7 +6,8 @@ nodes it starts after are up. A node is up when it is on the ROS graph and offer
 services, actions and topics its ``ready:`` lists; this module holds that check (the
 only rclpy user of the launcher). Ctrl-C or SIGTERM stops every node (SIGINT, SIGTERM,
 SIGKILL, each after a bounded wait); a required node that dies for good stops the graph
-and the launcher exits 1 naming it.
+and the launcher exits 1 naming it. Exit status 0: stopped on request, or every node
+finished cleanly (a required node that finished cleanly also stops the graph).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any, TextIO
 
+from tmkit.launch.errors import LaunchError
 from tmkit.launch.events import EventKind, LaunchEvent
 from tmkit.launch.graph_file import read_graph
 from tmkit.launch.output import LogFiles, Stream, prefix_colours, prefixed, wants_colour
@@ -30,6 +32,8 @@ from tmkit.launch.startup_order import start_order
 
 DEFAULT_GRAPH = Path("config") / "graphs" / "default.yaml"
 _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+#: The largest domain id for which the RTPS port formula stays below 65536.
+MAX_DOMAIN_ID = 232
 #: Reports shown in red on a terminal.
 _ALARMS = frozenset(
     {EventKind.EXITED, EventKind.GAVE_UP, EventKind.NOT_READY, EventKind.FAILED_TO_START}
@@ -73,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if colour:  # children write to pipes: ask ROS logging to colour anyway
         base_env.setdefault("RCUTILS_COLORIZED_OUTPUT", "1")
     resolved = resolve_graph(graph, base_env)
+    check_domain_id(base_env)
     if args.check:
         print(describe_graph(resolved))
         return 0
@@ -168,12 +173,19 @@ def stop_on_signals(request_stop: Any) -> Iterator[None]:
 @contextlib.contextmanager
 def ros_probe() -> Iterator[RosProbe]:
     """A :class:`RosProbe` on a hidden node of the environment's ROS domain."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.signals import SignalHandlerOptions
-
+    try:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.signals import SignalHandlerOptions
+    except ImportError as error:
+        raise LaunchError(
+            f"cannot import rclpy ({error})", expected="a ROS 2 environment (source scripts/env.sh)"
+        ) from None
     context = Context()
-    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as error:  # rclpy raises its own types for a bad domain id, rmw, ...
+        raise LaunchError(f"cannot join the ROS graph: {error}") from None
     try:
         node = rclpy.create_node(
             f"_tmkit_launch_{os.getpid()}",
@@ -189,6 +201,16 @@ def ros_probe() -> Iterator[RosProbe]:
             node.destroy_node()
     finally:
         context.try_shutdown()
+
+
+def check_domain_id(env: Mapping[str, str]) -> None:
+    """Refuse a ``ROS_DOMAIN_ID`` DDS cannot use (it would end the process in rmw)."""
+    text = env.get("ROS_DOMAIN_ID", "").strip()
+    if text and not (text.isdigit() and int(text) <= MAX_DOMAIN_ID):
+        raise LaunchError(
+            f"ROS_DOMAIN_ID={text!r} cannot be used",
+            expected=f"an integer from 0 to {MAX_DOMAIN_ID} (DDS ports run out above it)",
+        )
 
 
 def _gids(infos: list[Any], spec_name: str, namespace: str) -> set[tuple[int, ...]]:

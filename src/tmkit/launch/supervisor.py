@@ -26,6 +26,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import IO
 
 from tmkit.launch.events import EventKind, LaunchEvent, LaunchOutcome, ReadinessProbe, Reporter
 from tmkit.launch.output import LineBuffer, LogFiles, Stream
@@ -70,7 +71,9 @@ class _Run:
     stop_stage: int = -1
     stage_deadline: float = 0.0
     not_ready: bool = False
-    buffers: dict[int, tuple[Stream, LineBuffer]] = field(default_factory=dict)
+    #: The open pipes of the process by fd: which stream, its line buffer, its file
+    #: (closed through the file object, which owns the fd).
+    pipes: dict[int, tuple[Stream, LineBuffer, IO[bytes]]] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -171,7 +174,7 @@ class Supervisor:
         run.state, run.not_ready, run.missing, run.stop_stage = State.STARTING, False, (), -1
         for pipe, stream in ((popen.stdout, Stream.STDOUT), (popen.stderr, Stream.STDERR)):
             if pipe is not None:
-                run.buffers[pipe.fileno()] = (stream, LineBuffer())
+                run.pipes[pipe.fileno()] = (stream, LineBuffer(), pipe)
                 self._selector.register(pipe.fileno(), selectors.EVENT_READ, run)
         again = f", restart {run.restarts} of {run.node.spec.restart.max_restarts}"
         command = shlex.join(run.node.argv)
@@ -208,7 +211,7 @@ class Supervisor:
         self._drain(run, fd)
 
     def _drain(self, run: _Run, fd: int, final: bool = False) -> None:
-        stream, buffer = run.buffers[fd]
+        stream, buffer, pipe = run.pipes[fd]
         while True:
             try:
                 data = os.read(fd, 65536)
@@ -223,8 +226,8 @@ class Supervisor:
                 return
             self._lines(run, stream, buffer.flush())
             self._selector.unregister(fd)
-            os.close(fd)
-            del run.buffers[fd]
+            pipe.close()
+            del run.pipes[fd]
             return
 
     def _lines(self, run: _Run, stream: Stream, lines: Sequence[str]) -> None:
@@ -240,7 +243,7 @@ class Supervisor:
                 continue
             status = ExitStatus.from_returncode(run.popen.returncode)
             signal_group(run.popen, signal.SIGKILL)  # helpers the node left behind
-            for fd in list(run.buffers):
+            for fd in list(run.pipes):
                 self._drain(run, fd, final=True)
             run.popen = None
             self._probe.stopped(run.node)
@@ -347,10 +350,10 @@ class Supervisor:
                 signal_group(run.popen, signal.SIGKILL)
                 with contextlib.suppress(subprocess.TimeoutExpired):
                     run.popen.wait(timeout=SIGKILL_WAIT)
-                for fd in list(run.buffers):
+                for _, _, pipe in run.pipes.values():
                     with contextlib.suppress(OSError):
-                        os.close(fd)
-                run.buffers.clear()
+                        pipe.close()
+                run.pipes.clear()
         self._selector.close()
         for fd in (self._wake_read, self._wake_write):
             with contextlib.suppress(OSError):
