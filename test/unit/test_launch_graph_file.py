@@ -248,10 +248,10 @@ def test_unreadable_files_get_one_clear_message(tmp_path: Path) -> None:
 
 def test_deep_nesting_is_refused_quickly(tmp_path: Path) -> None:
     deep = "nodes: " + "[" * 50_000 + "]" * 50_000 + "\n"
-    start = time.monotonic()
+    start = time.process_time()
     error = error_of(write(tmp_path, deep))
     assert "nested too deeply" in error.message
-    assert time.monotonic() - start < 2.0
+    assert time.process_time() - start < 2.0
     nested = "{a: " * 40 + "1" + "}" * 40
     error = error_of(graph_with(tmp_path, f"    parameters: {nested}\n"))
     assert "nested more than" in error.message
@@ -262,10 +262,10 @@ def test_aliases_are_shared_not_expanded(tmp_path: Path) -> None:
     laughs = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
     laughs += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 10)}]" for i in range(1, 9)]
     text = "\n".join(laughs) + "\nnodes: *a8\n"
-    start = time.monotonic()
+    start = time.process_time()
     error = error_of(write(tmp_path, text))
     assert "unknown key 'a0'" in error.message
-    assert time.monotonic() - start < 1.0
+    assert time.process_time() - start < 1.0
 
 
 VALID_SMALL = (
@@ -285,18 +285,19 @@ POSITIONS = st.integers(min_value=0, max_value=len(VALID_SMALL))
 
 
 def check_mutation(directory: Path, position: int, cut: int, insert: str) -> None:
-    """The mutated file either reads or fails with a LaunchError, within 1 s."""
+    """The mutated file either reads or fails with a LaunchError, within 1 s of CPU
+    (CPU time, not wall time: the machines are shared)."""
     text = VALID_SMALL[:position] + insert + VALID_SMALL[position + cut :]
     path = directory / "fuzz.yaml"
     # "\xff" stands for the byte 0xff (not valid UTF-8), not the character U+00FF.
     path.write_bytes(text.encode("utf-8").replace(b"\xc3\xbf", b"\xff"))
-    start = time.monotonic()
+    start = time.process_time()
     try:
         read_graph(path)
     except LaunchError as error:
         assert error.location is None or error.location.file == str(path)
         assert str(error)
-    assert time.monotonic() - start < 1.0
+    assert time.process_time() - start < 1.0
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))

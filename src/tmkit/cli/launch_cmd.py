@@ -34,10 +34,8 @@ DEFAULT_GRAPH = Path("config") / "graphs" / "default.yaml"
 _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 #: The largest domain id for which the RTPS port formula stays below 65536.
 MAX_DOMAIN_ID = 232
-#: Reports shown in red on a terminal.
-_ALARMS = frozenset(
-    {EventKind.EXITED, EventKind.GAVE_UP, EventKind.NOT_READY, EventKind.FAILED_TO_START}
-)
+#: Reports shown in red on a terminal (and exits with a failed status).
+_ALARMS = frozenset({EventKind.GAVE_UP, EventKind.NOT_READY, EventKind.FAILED_TO_START})
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -141,7 +139,8 @@ class TerminalReporter:
         colour = self._colours.get(event.node)
         name = f"{colour}{event.node}\033[0m" if colour else event.node
         message = event.message
-        if self._colours and event.kind in _ALARMS:
+        failed = event.status is not None and event.status.failed
+        if self._colours and (event.kind in _ALARMS or (event.kind is EventKind.EXITED and failed)):
             message = f"\033[1;31m{message}\033[0m"
         self._write(self._err, f"[launch] {name}: {message}")
 
@@ -298,7 +297,12 @@ class RosProbe:
         for kind, checks in (("service", spec.ready.services), ("action", spec.ready.actions)):
             for check in checks:
                 key = f"{kind} {check.name}"
-                if not (now[key] - stale.get(key, set())) or not self._matched(node, kind, check):
+                # The server endpoints are looked up by their DDS names (rq/...Request);
+                # an rmw without those still passes once a client is matched, unless a
+                # stale server was seen at the start.
+                old = stale.get(key, set())
+                fresh = bool(now[key] - old) or not old
+                if not fresh or not self._matched(node, kind, check):
                     missing.append(key)
         for check in spec.ready.topics:
             key = f"topic {check.name}"
