@@ -16,11 +16,16 @@ class SceneError(TmkitError):
 
 
 def location_on_line(
-    file: str, text: str, line: int, needle: str = "", column: int | None = None
+    file: str,
+    text: str,
+    line: int,
+    needle: str = "",
+    column: int | None = None,
+    after: str = "",
 ) -> SourceLocation:
-    """The location of ``needle`` on 1-based ``line`` of ``text`` (or of ``column``,
-    1-based, when given; else the line's start), for formats whose parser reports only
-    line numbers (XML)."""
+    """The location of ``needle`` on 1-based ``line`` of ``text`` (of ``after + needle``
+    when ``after`` is given; or of ``column``, 1-based; else the line's start), for
+    formats whose parser reports only line numbers (XML)."""
     offset = 0
     for _ in range(max(0, line - 1)):
         found = text.find("\n", offset)
@@ -32,5 +37,6 @@ def location_on_line(
     if column is not None:
         start = max(0, column - 1)
     else:
-        start = max(0, line_text.find(needle)) if needle else 0
+        found = line_text.find(after + needle) if needle else -1
+        start = found + len(after) if found >= 0 else 0
     return location_in_text(file, text, offset + start, max(1, len(needle)))

@@ -32,7 +32,11 @@ from tmkit.scene.transforms import Transform, inverse
 
 DEFAULT_ROOT = "world"
 
-Children = PMap[str, PMap[str, int]]
+#: The children of one parent: a tuple while there are few (copying it is cheaper than
+#: any tree), a persistent map child -> stamp once there are many.
+Kids = tuple[str, ...] | PMap[str, int]
+Children = PMap[str, Kids]
+SMALL_DEGREE = 32
 
 
 @dataclass(frozen=True)
@@ -66,8 +70,8 @@ class SceneGraph:
         # Use from_frames() or empty(): this constructor trusts its arguments.
         self._root = root
         self._frames = frames
-        # parent -> {child -> stamp}: a persistent set per parent, so moving one child of
-        # a parent with thousands costs O(log n); stamps keep the order children came in.
+        # parent -> children (Kids): moving one child of a parent with thousands costs
+        # O(log n); stamps keep the order in which children came.
         self._children = children
         self._stamp = stamp
         self._allowed = allowed
@@ -96,53 +100,55 @@ class SceneGraph:
         cycles and that allowed pairs name frames; raises :class:`SceneError` otherwise."""
         frame_list = list(frames)
         by_name: dict[str, Frame] = {}
-        for frame in frame_list:
-            if frame.name == root:
-                raise SceneError(
-                    f"frame '{frame.name}' has the name of the global root",
-                    location=frame.origin,
-                    expected="another name",
-                )
-            if frame.name in by_name:
-                first = by_name[frame.name].origin
-                where = f" (first defined at {first})" if first else ""
-                raise SceneError(
-                    f"duplicate frame '{frame.name}'{where}",
-                    location=frame.origin,
-                    expected="a frame name not used before",
-                )
-            by_name[frame.name] = frame
         children: dict[str, list[str]] = {}
+        parents_first = True  # then no cycle is possible: no reachability search needed
         for frame in frame_list:
-            if frame.parent != root and frame.parent not in by_name:
-                raise SceneError(
-                    f"unknown parent frame '{frame.parent}' of frame '{frame.name}'",
-                    location=frame.origin,
-                    expected=one_of(n for n in [root, *by_name] if n != frame.name),
-                )
-            children.setdefault(frame.parent, []).append(frame.name)
-        reached = _count_reachable(root, children)
-        if reached != len(frame_list):
-            looped = sorted(set(by_name) - set(_reachable(root, children)))
-            raise SceneError(
-                f"frames form a cycle and never reach the root '{root}': {', '.join(looped)}",
-                location=by_name[looped[0]].origin,
-                expected="every frame's chain of parents to end at the root",
-            )
-        allowed_pairs = frozenset(_pair(a, b) for a, b in allowed)
-        for a, b in allowed_pairs:
-            for name in (a, b):
-                if name not in by_name:
+            name, parent = frame.name, frame.parent
+            if name == root or name in by_name:
+                raise _duplicate(frame, by_name.get(name), root)
+            if parent != root and parent not in by_name:
+                parents_first = False
+            by_name[name] = frame
+            siblings = children.get(parent)
+            if siblings is None:
+                children[parent] = [name]
+            else:
+                siblings.append(name)
+        if not parents_first:
+            for frame in frame_list:
+                if frame.parent != root and frame.parent not in by_name:
                     raise SceneError(
-                        f"allowed collision names unknown frame '{name}'",
-                        expected=one_of(by_name),
+                        f"unknown parent frame '{frame.parent}' of frame '{frame.name}'",
+                        location=frame.origin,
+                        expected=one_of(n for n in [root, *by_name] if n != frame.name),
                     )
+            reachable = set(_reachable(root, children))
+            if len(reachable) != len(frame_list):
+                looped = sorted(set(by_name) - reachable)
+                raise SceneError(
+                    f"frames form a cycle and never reach the root '{root}': " + ", ".join(looped),
+                    location=by_name[looped[0]].origin,
+                    expected="every frame's chain of parents to end at the root",
+                )
+        allowed_pairs = frozenset((a, b) if a <= b else (b, a) for a, b in allowed)
+        named = {a for a, _ in allowed_pairs} | {b for _, b in allowed_pairs}
+        unknown = named - by_name.keys()
+        if unknown:
+            raise SceneError(
+                f"allowed collision names unknown frame '{min(unknown)}'",
+                expected=one_of(by_name),
+            )
         stamps = {frame.name: i for i, frame in enumerate(frame_list)}
         return cls(
             root,
             PMap.from_items(by_name.items()),
             PMap.from_items(
-                (parent, PMap.from_items((c, stamps[c]) for c in names))
+                (
+                    parent,
+                    tuple(names)
+                    if len(names) <= SMALL_DEGREE
+                    else PMap.from_items((c, stamps[c]) for c in names),
+                )
                 for parent, names in children.items()
             ),
             allowed_pairs,
@@ -218,6 +224,8 @@ class SceneGraph:
         kids = self._children.get(name)
         if kids is None:
             return ()
+        if isinstance(kids, tuple):
+            return kids
         return tuple(sorted(kids, key=kids.__getitem__))
 
     def parent(self, name: str) -> str:
@@ -460,16 +468,38 @@ class SceneGraph:
         )
 
     def _add_child(self, children: Children, parent: str, child: str) -> Children:
-        kids: PMap[str, int] = children.get(parent) or PMap()
+        kids = children.get(parent, ())
+        if isinstance(kids, tuple) and len(kids) < SMALL_DEGREE:
+            return children.set(parent, (*kids, child))
+        if isinstance(kids, tuple):  # grown past small: stamps in the tuple's order
+            kids = PMap.from_items((c, i) for i, c in enumerate(kids))
         return children.set(parent, kids.set(child, self._stamp))
 
     def __repr__(self) -> str:
         return f"SceneGraph({len(self)} frames under '{self._root}')"
 
 
+def _duplicate(frame: Frame, first: Frame | None, root: str) -> SceneError:
+    if first is None:
+        return SceneError(
+            f"frame '{frame.name}' has the name of the global root",
+            location=frame.origin,
+            expected="another name",
+        )
+    where = f" (first defined at {first.origin})" if first.origin else ""
+    return SceneError(
+        f"duplicate frame '{frame.name}'{where}",
+        location=frame.origin,
+        expected="a frame name not used before",
+    )
+
+
 def _remove_child(children: Children, parent: str, child: str) -> Children:
-    kids = children[parent].delete(child)
-    return children.set(parent, kids) if len(kids) else children.delete(parent)
+    kids = children[parent]
+    rest: Kids = (
+        tuple(c for c in kids if c != child) if isinstance(kids, tuple) else kids.delete(child)
+    )
+    return children.set(parent, rest) if len(rest) else children.delete(parent)
 
 
 def _reachable(root: str, children: dict[str, list[str]]) -> Iterator[str]:
@@ -478,10 +508,6 @@ def _reachable(root: str, children: dict[str, list[str]]) -> Iterator[str]:
         name = stack.pop()
         yield name
         stack.extend(children.get(name, ()))
-
-
-def _count_reachable(root: str, children: dict[str, list[str]]) -> int:
-    return sum(1 for _ in _reachable(root, children))
 
 
 def _min_known(a: float | None, b: float | None) -> float | None:

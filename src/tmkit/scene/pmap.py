@@ -25,15 +25,8 @@ _HASH_BITS = 64
 _MISSING = object()
 
 
-class _Leaf:
-    """One key and its value, with the key's hash."""
-
-    __slots__ = ("hash", "key", "value")
-
-    def __init__(self, hash_: int, key: object, value: object) -> None:
-        self.hash = hash_
-        self.key = key
-        self.value = value
+# A leaf is a plain tuple (hash, key, value): the cheapest object Python makes.
+_Leaf = tuple[int, object, object]
 
 
 class _Collision:
@@ -60,8 +53,10 @@ _Node = _Leaf | _Collision | _Branch
 _EMPTY_BRANCH = _Branch(0, ())
 
 
-def _hash(key: object) -> int:
-    return hash(key) & ((1 << _HASH_BITS) - 1)
+# Python's hash is a signed 64-bit value; shifting it right keeps its two's-complement
+# bits, so (h >> shift) & _MASK walks all 64 bits of negative hashes too, and two
+# different hashes differ within the first 64 bits.
+_hash = hash
 
 
 def _slot(bitmap: int, bit: int) -> int:
@@ -69,12 +64,12 @@ def _slot(bitmap: int, bit: int) -> int:
 
 
 def _node_hash(node: _Leaf | _Collision) -> int:
-    return node.hash
+    return node.hash if isinstance(node, _Collision) else node[0]
 
 
 def _merge(a: _Leaf | _Collision, b: _Leaf, shift: int) -> _Node:
     """The smallest subtree holding ``a`` and ``b`` (different keys) below ``shift``."""
-    ha, hb = _node_hash(a), b.hash
+    ha, hb = _node_hash(a), b[0]
     if ha == hb or shift >= _HASH_BITS:
         leaves = a.leaves if isinstance(a, _Collision) else (a,)
         return _Collision(ha, (*leaves, b))
@@ -94,32 +89,32 @@ def _find(node: _Node, h: int, key: object) -> object:
                 return _MISSING
             node = node.children[_slot(node.bitmap, bit)]
             shift += _BITS
-        elif isinstance(node, _Leaf):
-            return node.value if node.hash == h and node.key == key else _MISSING
+        elif isinstance(node, tuple):
+            return node[2] if node[0] == h and node[1] == key else _MISSING
         else:
             for leaf in node.leaves:
-                if leaf.key == key:
-                    return leaf.value
+                if leaf[1] == key:
+                    return leaf[2]
             return _MISSING
 
 
 def _assoc(node: _Node, shift: int, leaf: _Leaf) -> tuple[_Node, bool]:
     """``node`` with ``leaf`` set; and whether the key is new."""
     if isinstance(node, _Branch):
-        bit = 1 << ((leaf.hash >> shift) & _MASK)
+        bit = 1 << ((leaf[0] >> shift) & _MASK)
         index = _slot(node.bitmap, bit)
         children = node.children
         if not node.bitmap & bit:
             return _Branch(node.bitmap | bit, (*children[:index], leaf, *children[index:])), True
         child, added = _assoc(children[index], shift + _BITS, leaf)
         return _Branch(node.bitmap, (*children[:index], child, *children[index + 1 :])), added
-    if isinstance(node, _Leaf):
-        if node.hash == leaf.hash and node.key == leaf.key:
+    if isinstance(node, tuple):
+        if node[0] == leaf[0] and node[1] == leaf[1]:
             return leaf, False
         return _merge(node, leaf, shift), True
-    if node.hash == leaf.hash:
+    if node.hash == leaf[0]:
         for i, old in enumerate(node.leaves):
-            if old.key == leaf.key:
+            if old[1] == leaf[1]:
                 return _Collision(node.hash, (*node.leaves[:i], leaf, *node.leaves[i + 1 :])), False
         return _Collision(node.hash, (*node.leaves, leaf)), True
     return _merge(node, leaf, shift), True
@@ -127,10 +122,10 @@ def _assoc(node: _Node, shift: int, leaf: _Leaf) -> tuple[_Node, bool]:
 
 def _dissoc(node: _Node, shift: int, h: int, key: object) -> _Node | None:
     """``node`` without ``key`` (``None`` when nothing is left); ``node`` itself if absent."""
-    if isinstance(node, _Leaf):
-        return None if node.hash == h and node.key == key else node
+    if isinstance(node, tuple):
+        return None if node[0] == h and node[1] == key else node
     if isinstance(node, _Collision):
-        leaves = tuple(leaf for leaf in node.leaves if leaf.key != key)
+        leaves = tuple(leaf for leaf in node.leaves if leaf[1] != key)
         if len(leaves) == len(node.leaves):
             return node
         return leaves[0] if len(leaves) == 1 else _Collision(node.hash, leaves)
@@ -160,18 +155,28 @@ def _build(leaves: list[_Leaf], shift: int) -> _Node:
     """The trie of ``leaves`` (distinct keys) below ``shift``, as repeated sets would give."""
     if len(leaves) == 1:
         return leaves[0]
-    first = leaves[0].hash
-    if shift >= _HASH_BITS or all(leaf.hash == first for leaf in leaves):
+    first = leaves[0][0]
+    if shift >= _HASH_BITS:
         return _Collision(first, tuple(leaves))
     groups: dict[int, list[_Leaf]] = {}
     for leaf in leaves:
-        groups.setdefault((leaf.hash >> shift) & _MASK, []).append(leaf)
+        index = (leaf[0] >> shift) & _MASK
+        group = groups.get(index)
+        if group is None:
+            groups[index] = [leaf]
+        else:
+            group.append(leaf)
+    if len(groups) == 1 and all(leaf[0] == first for leaf in leaves):
+        return _Collision(first, tuple(leaves))
     bitmap = 0
-    children = []
-    for index in sorted(groups):
+    for index in groups:
         bitmap |= 1 << index
-        children.append(_build(groups[index], shift + _BITS))
-    return _Branch(bitmap, tuple(children))
+    deeper = shift + _BITS
+    children = tuple(
+        group[0] if len(group) == 1 else _build(group, deeper)
+        for _, group in sorted(groups.items())
+    )
+    return _Branch(bitmap, children)
 
 
 def _walk(node: _Node | None) -> Iterator[_Leaf]:
@@ -180,7 +185,7 @@ def _walk(node: _Node | None) -> Iterator[_Leaf]:
     stack: list[_Node] = [node]
     while stack:
         top = stack.pop()
-        if isinstance(top, _Leaf):
+        if isinstance(top, tuple):
             yield top
         elif isinstance(top, _Collision):
             yield from top.leaves
@@ -203,7 +208,7 @@ class PMap(Generic[K, V]):
         unique = dict(items)
         if not unique:
             return cls()
-        leaves = [_Leaf(_hash(key), key, value) for key, value in unique.items()]
+        leaves: list[_Leaf] = list(zip(map(hash, unique), unique, unique.values(), strict=True))
         return cls(_build(leaves, 0), len(leaves))
 
     def __len__(self) -> int:
@@ -229,7 +234,7 @@ class PMap(Generic[K, V]):
     def set(self, key: K, value: V) -> PMap[K, V]:
         """A map with ``key`` bound to ``value``; this one is unchanged."""
         root = self._root if self._root is not None else _EMPTY_BRANCH
-        new_root, added = _assoc(root, 0, _Leaf(_hash(key), key, value))
+        new_root, added = _assoc(root, 0, (_hash(key), key, value))
         return PMap(new_root, self._size + added)
 
     def delete(self, key: K) -> PMap[K, V]:
@@ -243,18 +248,18 @@ class PMap(Generic[K, V]):
 
     def __iter__(self) -> Iterator[K]:
         for leaf in _walk(self._root):
-            yield cast(K, leaf.key)
+            yield cast(K, leaf[1])
 
     def keys(self) -> Iterator[K]:
         return iter(self)
 
     def values(self) -> Iterator[V]:
         for leaf in _walk(self._root):
-            yield cast(V, leaf.value)
+            yield cast(V, leaf[2])
 
     def items(self) -> Iterator[tuple[K, V]]:
         for leaf in _walk(self._root):
-            yield cast(K, leaf.key), cast(V, leaf.value)
+            yield cast(K, leaf[1]), cast(V, leaf[2])
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, PMap):
