@@ -17,6 +17,9 @@ setup(
     description="Recording every topic of the graph to MCAP, and replaying MCAP files onto DDS.",
     license="BSD-3-Clause",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": [
+            "recorder = tmkit_bag.recorder:main",
+            "player = tmkit_bag.player:main",
+        ],
     },
 )

@@ -1,0 +1,202 @@
+"""The recorder node against real publisher processes over real DDS, on the test's own
+domain: it loses nothing at 1 kHz, records latched and late topics (and action
+topics) with their QoS, closes a complete file on SIGINT and SIGTERM, leaves a file
+readable to its last chunk after SIGKILL, never overwrites, and reports an unwritable
+output or a full disk with one error and exit status 1."""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from mcap_ros2._dynamic import generate_dynamic
+from support.bag_runs import (
+    log_of,
+    messages_by_topic,
+    start_recorder,
+    start_source,
+    wait_for_counts,
+    wait_for_exit,
+    wait_for_log,
+)
+from support.ros import NodeProcess, executable, start_process
+
+from tmkit.bag import open_recording
+
+pytestmark = pytest.mark.integration
+
+SOURCE_TOPICS = ("/joint_states", "/tf", "/robot_description")
+
+
+def _assert_contiguous(messages: list, topic: str) -> None:
+    """Publication sequence numbers 1, 2, 3...: no message of the publisher is missing."""
+    sequences = [m.sequence for m in messages]
+    assert sequences == list(range(1, len(sequences) + 1)), f"{topic}: gaps or reordering"
+
+
+@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM])
+def test_every_published_message_is_recorded_and_the_file_closes_complete(
+    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path, stop_signal: int
+) -> None:
+    output = tmp_path / "run.mcap"
+    recorder = start_recorder(node_env, tmp_path, output, chunk_seconds=0.5)
+    processes.append(recorder)
+    wait_for_log(recorder, r"recording to ", 30)
+    counts_file = tmp_path / "counts.json"
+    source = start_source(
+        node_env, tmp_path, counts_file, 3.0, ["--wait-for-subscribers", "--action-topics"]
+    )
+    processes.append(source)
+    published = wait_for_counts(counts_file, source, 60)
+    assert published["/joint_states"] >= 2500  # 1 kHz for 3 s (the machine is shared)
+
+    assert recorder.stop(stop_signal, timeout=30) == 0, log_of(recorder)
+    assert re.search(r"closed .*run\.mcap: \d+ messages", log_of(recorder))
+    recording = open_recording(output)
+    assert recording.complete
+    assert len(recording.chunks) >= 3  # closed by age (0.5 s) while recording
+    topics = messages_by_topic(output)
+    for topic, count in published.items():
+        assert len(topics.get(topic, [])) == count, f"{topic}: {count} published"
+    for topic in ("/joint_states", "/tf", "/plan/_action/feedback"):
+        _assert_contiguous(topics[topic], topic)
+
+    channels = {c.topic: c for c in recording.channels.values()}
+    assert channels["/robot_description"].offered_qos(output)[0].latched
+    assert not channels["/joint_states"].offered_qos(output)[0].latched
+    assert channels["/joint_states"].metadata["topic_type_hash"].startswith("RIHS01_")
+    # The recorded schemas decode the recorded bytes (as Foxglove's parser would).
+    states = channels["/joint_states"]
+    decode = generate_dynamic(states.type_name, states.schema_text)[states.type_name]
+    first = decode(topics["/joint_states"][0].data)
+    assert len(first.name) == 17 and first.name[0] == "head_pan"
+    status = channels["/plan/_action/status"]
+    assert status.type_name == "action_msgs/msg/GoalStatusArray"
+    decoded = generate_dynamic(status.type_name, status.schema_text)[status.type_name]
+    assert list(
+        decoded(topics["/plan/_action/status"][0].data).status_list[0].goal_info.goal_id.uuid
+    ) == list(range(16))
+    feedback = channels["/plan/_action/feedback"]
+    assert feedback.type_name == "tmkit_interfaces/action/Plan_FeedbackMessage"
+    assert feedback.schema_text.startswith(
+        "unique_identifier_msgs/UUID goal_id\nPlan_Feedback feedback\n"
+    )
+
+
+def test_after_sigkill_the_file_reads_back_to_its_last_chunk(
+    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path
+) -> None:
+    output = tmp_path / "run.mcap"
+    recorder = start_recorder(node_env, tmp_path, output, chunk_seconds=0.2)
+    processes.append(recorder)
+    wait_for_log(recorder, r"recording to ", 30)
+    source = start_source(
+        node_env, tmp_path, tmp_path / "counts.json", 20.0, ["--wait-for-subscribers"]
+    )
+    processes.append(source)
+    wait_for_log(source, r"publishing", 30)
+    wait_for_log(recorder, r"recording /tf", 30)
+    time.sleep(2.0)
+    recorder.popen.send_signal(signal.SIGKILL)
+    recorder.popen.wait(10)
+
+    recording = open_recording(output)
+    assert recording.truncation is not None
+    topics = messages_by_topic(output)
+    states = topics["/joint_states"]
+    assert len(states) >= 1000  # about 2 s of 1 kHz, less at most the open chunk
+    _assert_contiguous(states, "/joint_states")  # a prefix of what was published
+    _assert_contiguous(topics["/tf"], "/tf")
+    assert len(topics["/robot_description"]) == 1
+    info = subprocess.run(
+        [sys.executable, "-m", "tmkit.cli.main", "mcap", "info", str(output)],
+        capture_output=True,
+        text=True,
+        env=node_env,
+        check=False,
+    )
+    assert info.returncode == 1
+    assert f"recovered:   {recording.message_count} messages" in info.stdout
+    assert "truncated" in info.stderr and "Traceback" not in info.stderr
+
+
+def test_a_restarted_recorder_continues_in_a_new_file(
+    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path
+) -> None:
+    output = tmp_path / "run.mcap"
+    first = start_recorder(node_env, tmp_path, output, name="recorder_a")
+    processes.append(first)
+    wait_for_log(first, r"recording to ", 30)
+    assert first.stop(signal.SIGINT) == 0
+    kept = output.read_bytes()
+    second = start_recorder(node_env, tmp_path, output, name="recorder_b")
+    processes.append(second)
+    wait_for_log(second, r"recording to .*run_1\.mcap", 30)
+    assert second.stop(signal.SIGTERM) == 0
+    assert output.read_bytes() == kept
+    assert open_recording(tmp_path / "run_1.mcap").complete
+
+
+def _errors(log: str) -> list[str]:
+    return [line for line in log.splitlines() if line.startswith("[ERROR]")]
+
+
+def test_an_unwritable_output_is_one_error_and_exit_1(
+    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path
+) -> None:
+    blocker = tmp_path / "not_a_directory"
+    blocker.write_text("")
+    recorder = start_recorder(node_env, tmp_path, blocker / "run.mcap")
+    processes.append(recorder)
+    assert wait_for_exit(recorder, 30) == 1
+    log = log_of(recorder)
+    (error,) = _errors(log)
+    assert (
+        f"{blocker / 'run.mcap'}: cannot create the output: {blocker} is not a directory" in error
+    )
+    assert "Traceback" not in log
+
+
+def test_bad_parameters_exit_2_naming_the_parameter(
+    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path
+) -> None:
+    recorder = start_recorder(node_env, tmp_path, tmp_path / "r.mcap", compression="brotli")
+    processes.append(recorder)
+    assert wait_for_exit(recorder, 30) == 2
+    (error,) = _errors(log_of(recorder))
+    assert "compression 'brotli'" in error and "zstd" in error
+
+
+def test_a_full_disk_keeps_what_was_recorded_and_exits_1(
+    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path
+) -> None:
+    output = tmp_path / "run.mcap"
+    env = {**node_env, "ROS_LOG_DIR": str(tmp_path / "ros_log")}
+    recorder_exe = executable("tmkit_bag", "recorder")
+    # A file-size limit (512 KiB) makes writes past it fail as on a full disk (EFBIG).
+    command = (
+        f"ulimit -f 512 && exec {recorder_exe} --ros-args -p output:={output} -p chunk_seconds:=0.2"
+    )
+    recorder = start_process("recorder", ["bash", "-c", command], env, tmp_path)
+    processes.append(recorder)
+    wait_for_log(recorder, r"recording to ", 30)
+    source = start_source(
+        node_env, tmp_path, tmp_path / "counts.json", 30.0, ["--wait-for-subscribers"]
+    )
+    processes.append(source)
+    assert wait_for_exit(recorder, 60) == 1
+    log = log_of(recorder)
+    (error,) = _errors(log)
+    assert f"{output}: cannot write: File too large" in error
+    assert "readable up to its last complete chunk" in error
+    assert "Traceback" not in log
+    recording = open_recording(output)
+    assert recording.truncation is not None
+    states = messages_by_topic(output)["/joint_states"]
+    assert len(states) > 100
+    _assert_contiguous(states, "/joint_states")
