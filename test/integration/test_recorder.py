@@ -39,9 +39,20 @@ def _assert_contiguous(messages: list, topic: str) -> None:
     assert sequences == list(range(1, len(sequences) + 1)), f"{topic}: gaps or reordering"
 
 
-@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize(
+    ("stop_signal", "seconds"),
+    [
+        (signal.SIGINT, 3.0),
+        (signal.SIGTERM, 3.0),
+        pytest.param(signal.SIGINT, 60.0, marks=pytest.mark.slow, id="60s"),
+    ],
+)
 def test_every_published_message_is_recorded_and_the_file_closes_complete(
-    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path, stop_signal: int
+    node_env: dict[str, str],
+    processes: list[NodeProcess],
+    tmp_path: Path,
+    stop_signal: int,
+    seconds: float,
 ) -> None:
     output = tmp_path / "run.mcap"
     recorder = start_recorder(node_env, tmp_path, output, chunk_seconds=0.5)
@@ -49,11 +60,11 @@ def test_every_published_message_is_recorded_and_the_file_closes_complete(
     wait_for_log(recorder, r"recording to ", 30)
     counts_file = tmp_path / "counts.json"
     source = start_source(
-        node_env, tmp_path, counts_file, 3.0, ["--wait-for-subscribers", "--action-topics"]
+        node_env, tmp_path, counts_file, seconds, ["--wait-for-subscribers", "--action-topics"]
     )
     processes.append(source)
-    published = wait_for_counts(counts_file, source, 60)
-    assert published["/joint_states"] >= 2500  # 1 kHz for 3 s (the machine is shared)
+    published = wait_for_counts(counts_file, source, 60 + seconds)
+    assert published["/joint_states"] >= 800 * seconds  # 1 kHz (the machine is shared)
 
     assert recorder.stop(stop_signal, timeout=30) == 0, log_of(recorder)
     assert re.search(r"closed .*run\.mcap: \d+ messages", log_of(recorder))
