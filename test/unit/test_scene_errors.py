@@ -65,7 +65,7 @@ def test_duplicate_frame_across_files_names_both(tmp_path: Path) -> None:
 
 def test_unknown_parent(tmp_path: Path) -> None:
     error, path = load_error(tmp_path, "frame table { }\nframe a {\n  parent tabel;\n}\n")
-    check(error, path, 3, 10, "unknown parent frame 'tabel'", "one of: a, table, world", "tabel")
+    check(error, path, 3, 10, "unknown parent frame 'tabel'", "one of: table, world", "tabel")
 
 
 def test_include_cycle(tmp_path: Path) -> None:

@@ -45,13 +45,24 @@ def write_compiled(graph: SceneGraph, path: str | Path, base: SceneGraph | None 
     atomically; the number of bytes written."""
     content = encode(SceneFragment.of_graph(graph, exclude=base))
     target = Path(path)
-    handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent or ".")
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
+    except OSError as error:
+        raise SceneError(
+            f"cannot write {target}: {error.strerror}",
+            expected="an existing, writable directory for the output",
+        ) from None
     try:
         with os.fdopen(handle, "wb") as stream:
             stream.write(content)
             stream.flush()
             os.fsync(stream.fileno())
         os.replace(temporary, target)
+    except OSError as error:
+        Path(temporary).unlink(missing_ok=True)
+        raise SceneError(
+            f"cannot write {target}: {error.strerror}", expected="a writable output path"
+        ) from None
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise

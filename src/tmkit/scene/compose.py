@@ -200,7 +200,7 @@ class _Composer:
                 raise SceneError(
                     f"unknown parent frame '{frame.parent}' of frame '{frame.name}'",
                     location=span.location() if span is not None else frame.origin,
-                    expected=one_of(names),
+                    expected=one_of(n for n in names if n != frame.name),
                 )
         for pair in self.allowed:
             for frame_name, location in (
