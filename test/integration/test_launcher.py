@@ -16,7 +16,7 @@ from typing import IO
 
 import pytest
 from support.ament import DEMO_NODE, make_prefix, process_alive, with_prefix
-from support.ros import wait_until
+from support.ros import REPO_ROOT, wait_until
 
 pytestmark = pytest.mark.integration
 
@@ -371,4 +371,57 @@ def test_a_domain_id_dds_cannot_use_is_refused(
     assert result.stderr == (
         "tmkit launch: error: ROS_DOMAIN_ID='999' cannot be used\n"
         "expected an integer from 0 to 232 (DDS ports run out above it)\n"
+    )
+
+
+def test_the_launcher_runs_the_recorder_which_records_the_graph(
+    tmp_path: Path, node_env: dict[str, str], prefix: Path, launchers: list[Launcher]
+) -> None:
+    """The real tmkit_bag recorder, from the workspace, with its config file, recording a
+    demo node's topic; SIGTERM to the launcher closes a complete MCAP file."""
+    from mcap.reader import make_reader
+
+    from tmkit.launch import read_graph
+
+    recorder_params = read_graph(REPO_ROOT / "config" / "graphs" / "default.yaml")
+    params_file = recorder_params.node("recorder").param_files[0]
+    output = tmp_path / "run.mcap"
+    graph = f"""\
+nodes:
+  - name: recorder
+    package: tmkit_bag
+    executable: recorder
+    param_files: [{params_file}]
+    parameters: {{output: "{output}"}}
+  - name: talker
+    package: demo_pkg
+    executable: demo_node
+    arguments: [--topic, /chatter]
+    ready: {{topics: [/chatter]}}
+"""
+    launcher = start(tmp_path, graph, node_env, prefix, launchers)
+    launcher.wait_err(r"talker: up after")
+    launcher.wait_err(r"\[recorder\] .*recording /chatter", timeout=15)
+    time.sleep(1.0)  # the talker publishes at 10 Hz
+    assert launcher.stop(signal.SIGTERM) == 0
+    assert "recorder: stopped (exit code 0)" in launcher.err()
+    with output.open("rb") as stream:
+        reader = make_reader(stream)
+        assert reader.get_summary() is not None  # closed with its summary
+        chatter = list(reader.iter_messages(topics=["/chatter"]))
+    assert len(chatter) >= 5
+
+
+def test_the_default_graph_resolves_in_the_workspace() -> None:
+    result = subprocess.run(  # noqa: PLW1510 (the status is checked below)
+        [sys.executable, "-m", "tmkit.cli.main", "launch", "--check"],
+        env={**os.environ, "TMKIT_ROOT": str(REPO_ROOT)},
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith(f"{REPO_ROOT}/config/graphs/default.yaml: ")
+    assert "install/tmkit_bag/lib/tmkit_bag/recorder --ros-args -r __node:=recorder" in (
+        result.stdout
     )
