@@ -254,3 +254,12 @@ def test_bad_input_is_one_error(
     errors = [line for line in log.splitlines() if line.startswith("[ERROR]")]
     assert len(errors) == 1 and fragment.format(path=path) in errors[0], log
     assert "Traceback" not in log
+
+
+def test_an_offset_past_the_end_plays_nothing_and_exits_even_when_looping(
+    recorded_run: Run, node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path
+) -> None:
+    player = start_player(node_env, tmp_path, recorded_run.path, start_offset=3600.0, loop=True)
+    processes.append(player)
+    assert wait_for_exit(player, 30) == 0
+    assert "nothing to play" in log_of(player)

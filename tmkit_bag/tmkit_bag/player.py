@@ -183,7 +183,11 @@ class Player(Node):
         first = self.playback.first_played_ns(recording.start_ns)
         while not stop.is_set():
             timeline = Timeline(first, time.monotonic_ns(), self.playback.rate)
-            self._play_pass(recording, timeline, stop)
+            if self._play_pass(recording, timeline, stop) == 0:
+                self.get_logger().warning(
+                    "nothing to play: no message of a played topic at or after start_offset"
+                )
+                break
             if not self.playback.loop:
                 break
         self._wait_for_acknowledgements()
@@ -210,7 +214,9 @@ class Player(Node):
         for message in stream:
             yield False, message
 
-    def _play_pass(self, recording: Recording, timeline: Timeline, stop: StopRequest) -> None:
+    def _play_pass(self, recording: Recording, timeline: Timeline, stop: StopRequest) -> int:
+        """One pass over the recording; how many messages it published."""
+        published = 0
         next_clock = timeline.wall_start_ns
         for due_now, message in self._messages(recording, timeline.recorded_start_ns):
             due = timeline.wall_start_ns if due_now else timeline.wall_time(message.log_time_ns)
@@ -218,17 +224,20 @@ class Player(Node):
                 now = time.monotonic_ns()
                 if self._clock_publisher is not None and next_clock <= min(now, due):
                     self._publish_clock(timeline.recorded_time(now))
-                    next_clock += self.clock_period_ns
+                    # After a stall, tick on from now rather than catch up in a burst.
+                    next_clock = max(next_clock, now) + self.clock_period_ns
                     continue
                 if now >= due:
                     break
                 wake = min(due, next_clock) if self._clock_publisher is not None else due
                 if stop.sleep((wake - now) / _NS):
-                    return
+                    return published
             self._outputs[message.channel.id].publisher.publish(message.data)
             self.published += 1
+            published += 1
         if self._clock_publisher is not None:
             self._publish_clock(timeline.recorded_time(time.monotonic_ns()))
+        return published
 
     def _publish_clock(self, recorded_ns: int) -> None:
         msg = Clock()
