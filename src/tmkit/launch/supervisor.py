@@ -23,13 +23,12 @@ import shlex
 import signal
 import subprocess
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
 
 from tmkit.launch.events import EventKind, LaunchEvent, LaunchOutcome, ReadinessProbe, Reporter
-from tmkit.launch.output import LineBuffer, LogFiles, Stream
+from tmkit.launch.output import LogFiles, Stream
+from tmkit.launch.pipes import ChildPipes
 from tmkit.launch.process import signal_group, spawn, spawn_error_text
 from tmkit.launch.resolve import ResolvedGraph, ResolvedNode
 from tmkit.launch.restart import ExitStatus, decide_restart
@@ -53,7 +52,7 @@ class State(enum.Enum):
     STOPPED = "stopped"
 
 
-_ENDED = {State.FINISHED, State.FAILED, State.SKIPPED, State.STOPPED}
+_ENDED = frozenset({State.FINISHED, State.FAILED, State.SKIPPED, State.STOPPED})
 
 
 @dataclass
@@ -71,9 +70,7 @@ class _Run:
     stop_stage: int = -1
     stage_deadline: float = 0.0
     not_ready: bool = False
-    #: The open pipes of the process by fd: which stream, its line buffer, its file
-    #: (closed through the file object, which owns the fd).
-    pipes: dict[int, tuple[Stream, LineBuffer, IO[bytes]]] = field(default_factory=dict)
+    pipes: ChildPipes | None = None
 
     @property
     def name(self) -> str:
@@ -172,10 +169,7 @@ class Supervisor:
             return
         run.popen, run.started_at, run.next_probe = popen, now, now
         run.state, run.not_ready, run.missing, run.stop_stage = State.STARTING, False, (), -1
-        for pipe, stream in ((popen.stdout, Stream.STDOUT), (popen.stderr, Stream.STDERR)):
-            if pipe is not None:
-                run.pipes[pipe.fileno()] = (stream, LineBuffer(), pipe)
-                self._selector.register(pipe.fileno(), selectors.EVENT_READ, run)
+        run.pipes = ChildPipes(self._selector, popen, lambda s, line: self._line(run, s, line))
         again = f", restart {run.restarts} of {run.node.spec.restart.max_restarts}"
         command = shlex.join(run.node.argv)
         message = f"started (pid {popen.pid}{again if run.restarts else ''}): {command}"
@@ -202,39 +196,18 @@ class Supervisor:
                 self._begin_stop(run, now)
 
     # -- output --------------------------------------------------------------------
-    def _read(self, fd: int, run: _Run | None) -> None:
-        if run is None:  # the wake pipe
-            with contextlib.suppress(BlockingIOError):
-                while os.read(self._wake_read, 512):
-                    pass
+    def _read(self, fd: int, pipes: ChildPipes | None) -> None:
+        if pipes is not None:
+            pipes.read(fd)
             return
-        self._drain(run, fd)
+        with contextlib.suppress(BlockingIOError):  # the wake pipe: empty it
+            while os.read(self._wake_read, 512):
+                pass
 
-    def _drain(self, run: _Run, fd: int, final: bool = False) -> None:
-        stream, buffer, pipe = run.pipes[fd]
-        while True:
-            try:
-                data = os.read(fd, 65536)
-            except BlockingIOError:
-                data = None
-            except OSError:
-                data = b""
-            if data:
-                self._lines(run, stream, buffer.feed(data))
-                continue
-            if data is None and not final:
-                return
-            self._lines(run, stream, buffer.flush())
-            self._selector.unregister(fd)
-            pipe.close()
-            del run.pipes[fd]
-            return
-
-    def _lines(self, run: _Run, stream: Stream, lines: Sequence[str]) -> None:
-        for line in lines:
-            self._reporter.output(run.name, stream, line)
-            if self._logs is not None:
-                self._logs.write(run.name, line)
+    def _line(self, run: _Run, stream: Stream, line: str) -> None:
+        self._reporter.output(run.name, stream, line)
+        if self._logs is not None:
+            self._logs.write(run.name, line)
 
     # -- exits -----------------------------------------------------------------------
     def _reap(self, now: float) -> None:
@@ -243,9 +216,9 @@ class Supervisor:
                 continue
             status = ExitStatus.from_returncode(run.popen.returncode)
             signal_group(run.popen, signal.SIGKILL)  # helpers the node left behind
-            for fd in list(run.pipes):
-                self._drain(run, fd, final=True)
-            run.popen = None
+            if run.pipes is not None:
+                run.pipes.drain()
+            run.popen, run.pipes = None, None
             self._probe.stopped(run.node)
             self._exited(run, status, now)
 
@@ -350,10 +323,9 @@ class Supervisor:
                 signal_group(run.popen, signal.SIGKILL)
                 with contextlib.suppress(subprocess.TimeoutExpired):
                     run.popen.wait(timeout=SIGKILL_WAIT)
-                for _, _, pipe in run.pipes.values():
-                    with contextlib.suppress(OSError):
-                        pipe.close()
-                run.pipes.clear()
+                if run.pipes is not None:
+                    run.pipes.close()
+                run.pipes = None
         self._selector.close()
         for fd in (self._wake_read, self._wake_write):
             with contextlib.suppress(OSError):
