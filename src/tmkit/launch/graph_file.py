@@ -75,7 +75,7 @@ NODE_KEYS = (
 READY_KEYS = ("node", "services", "actions", "topics", "timeout")
 RESTART_KEYS = ("policy", "max_restarts", "backoff", "backoff_max")
 SHUTDOWN_KEYS = ("sigint_timeout", "sigterm_timeout")
-_TYPE_KIND = {"services": "srv", "actions": "action", "topics": "msg"}
+_TYPE_KIND = (("services", "srv"), ("actions", "action"), ("topics", "msg"))
 
 
 def read_graph(path: Path) -> GraphSpec:
@@ -194,7 +194,7 @@ def _remappings(doc: YamlDocument, node: yaml.Node) -> tuple[tuple[str, str], ..
 def _readiness(doc: YamlDocument, node: yaml.Node, name: str, namespace: str) -> Readiness:
     f = fields(doc, node, f"the 'ready' of node '{name}'", READY_KEYS)
     checks: dict[str, tuple[EndpointCheck, ...]] = {}
-    for key, kind in _TYPE_KIND.items():
+    for key, kind in _TYPE_KIND:
         items = as_list(doc, f[key], f"'{key}'") if key in f else []
         checks[key] = tuple(_endpoint(doc, item, key, kind, name, namespace) for item in items)
     return Readiness(
