@@ -215,7 +215,8 @@ class Player(Node):
             yield False, message
 
     def _play_pass(self, recording: Recording, timeline: Timeline, stop: StopRequest) -> int:
-        """One pass over the recording; how many messages it published."""
+        """One pass over the recording; how many messages from the start offset on it
+        published (the latched state before the offset does not count)."""
         published = 0
         next_clock = timeline.wall_start_ns
         for due_now, message in self._messages(recording, timeline.recorded_start_ns):
@@ -234,7 +235,7 @@ class Player(Node):
                     return published
             self._outputs[message.channel.id].publisher.publish(message.data)
             self.published += 1
-            published += 1
+            published += 0 if due_now else 1
         if self._clock_publisher is not None:
             self._publish_clock(timeline.recorded_time(time.monotonic_ns()))
         return published
