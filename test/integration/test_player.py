@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 from support.bag_runs import (
+    CONFIG,
     NODE_TOPICS,
     log_of,
     messages_by_topic,
@@ -263,3 +264,20 @@ def test_an_offset_past_the_end_plays_nothing_and_exits_even_when_looping(
     processes.append(player)
     assert wait_for_exit(player, 30) == 0
     assert "nothing to play" in log_of(player)
+
+
+def test_the_shipped_parameter_file_plays(
+    recorded_run: Run, node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path
+) -> None:
+    player = start_player(
+        node_env,
+        tmp_path,
+        recorded_run.path,
+        name="graph_player",
+        params_file=CONFIG / "player.yaml",
+        rate=8.0,
+    )
+    processes.append(player)
+    assert wait_for_exit(player, 60) == 0
+    total = open_recording(recorded_run.path).message_count
+    assert f"published {total} messages" in log_of(player)

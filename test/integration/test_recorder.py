@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 from mcap_ros2._dynamic import generate_dynamic
 from support.bag_runs import (
+    CONFIG,
     log_of,
     messages_by_topic,
     start_recorder,
@@ -211,3 +212,16 @@ def test_a_full_disk_keeps_what_was_recorded_and_exits_1(
     states = messages_by_topic(output)["/joint_states"]
     assert len(states) > 100
     _assert_contiguous(states, "/joint_states")
+
+
+def test_the_shipped_parameter_file_records(
+    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path
+) -> None:
+    output = tmp_path / "run.mcap"
+    recorder = start_recorder(
+        node_env, tmp_path, output, name="graph_recorder", params_file=CONFIG / "recorder.yaml"
+    )
+    processes.append(recorder)
+    wait_for_log(recorder, r"recording /rosout", 30)  # include .*, exclude nothing
+    assert recorder.stop(signal.SIGINT) == 0
+    assert open_recording(output).complete

@@ -13,6 +13,7 @@ from support.ros import NodeProcess, start_node, start_process, wait_until
 from tmkit.bag import BagMessage, iter_messages, open_recording
 
 SOURCE = Path(__file__).resolve().parent / "bag_source.py"
+CONFIG = Path(__file__).resolve().parents[2] / "config"
 #: Topics every node publishes on its own (logs, parameter changes).
 NODE_TOPICS = ("/rosout", "/parameter_events")
 
@@ -35,16 +36,24 @@ def start_recorder(
     log_dir: Path,
     output: Path,
     name: str = "recorder",
+    params_file: Path | None = None,
     **params: object,
 ) -> NodeProcess:
-    ros_args = ["-r", f"__node:={name}", *_params({"output": output, **params})]
+    files = ["--params-file", str(params_file)] if params_file else []
+    ros_args = ["-r", f"__node:={name}", *files, *_params({"output": output, **params})]
     return start_node("tmkit_bag", "recorder", env, log_dir, ros_args=ros_args, name=name)
 
 
 def start_player(
-    env: Mapping[str, str], log_dir: Path, recording: Path, name: str = "player", **params: object
+    env: Mapping[str, str],
+    log_dir: Path,
+    recording: Path,
+    name: str = "player",
+    params_file: Path | None = None,
+    **params: object,
 ) -> NodeProcess:
-    ros_args = ["-r", f"__node:={name}", *_params({"input": recording, **params})]
+    files = ["--params-file", str(params_file)] if params_file else []
+    ros_args = ["-r", f"__node:={name}", *files, *_params({"input": recording, **params})]
     return start_node("tmkit_bag", "player", env, log_dir, ros_args=ros_args, name=name)
 
 
