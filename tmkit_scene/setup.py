@@ -17,6 +17,8 @@ setup(
     description="The scene node.",
     license="BSD-3-Clause",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": [
+            "scene_node = tmkit_scene.node:main",
+        ],
     },
 )

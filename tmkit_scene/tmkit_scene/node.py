@@ -1,0 +1,219 @@
+"""The scene node: holds the scene graph and publishes it to ROS.
+
+Parameters:
+  ``scene_files`` (string array): scene sources in order (URDF, .robray, SRDF, .tmks),
+      paths or package:// URIs; a compiled .tmks alone is the fastest start.
+  ``package_dirs`` (string array): extra directories for package:// URIs.
+  ``root_frame`` (string, default ``world``): the global root's name, the TF root.
+  ``publish_rate`` (double, default 30): Hz of /tf for joints and movable objects.
+  ``movable_type`` (string, default ``moveable``): geometry of this type makes its frame
+      movable (on /tf, since grasps reparent it); reparented frames become movable too.
+
+Publishes /robot_description (std_msgs/String, transient local), /tf_static (fixed
+frames that are not movable, transient local), /tf (joints from /joint_states, and
+movable frames), /scene/graph (tmkit_interfaces/SceneGraph, transient local, with its
+revision), /scene/reparent (tmkit_interfaces/ReparentEvent) and /scene/markers
+(visualization_msgs/MarkerArray, transient local). Serves /scene/get_scene,
+/scene/apply_reparent and /scene/reset. The scene core does the work; requests it
+refuses are answered with a reason, never a crash.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from builtin_interfaces.msg import Time
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import MarkerArray
+
+from tmkit.errors import TmkitError
+from tmkit.scene import SceneGraph
+from tmkit_interfaces.msg import ReparentEvent
+from tmkit_interfaces.msg import SceneGraph as SceneGraphMsg
+from tmkit_interfaces.srv import ApplyReparent, GetScene, ResetScene
+from tmkit_scene.convert import markers_msg, reparent_msg, scene_msg, transforms_msg
+
+EXIT_OK = 0
+EXIT_BAD_SCENE = 2
+
+LATCHED = QoSProfile(
+    depth=1,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+TF = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+EVENTS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def load(files: list[str], package_dirs: list[str], root: str) -> SceneGraph:
+    """The scene of the node's parameters (the core raises SceneError on bad input)."""
+    from tmkit.scene.compose import load_scene
+
+    return load_scene(files, root=root, package_dirs=package_dirs, load_meshes=False)
+
+
+class SceneNode(Node):
+    def __init__(self) -> None:
+        super().__init__("scene")
+        self.declare_parameter("scene_files", [""])
+        self.declare_parameter("package_dirs", [""])
+        self.declare_parameter("root_frame", "world")
+        self.declare_parameter("publish_rate", 30.0)
+        self.declare_parameter("movable_type", "moveable")
+        files = [f for f in self.get_parameter("scene_files").value if f]
+        if not files:
+            raise TmkitError("parameter scene_files is empty", expected="one or more scene files")
+        dirs = [d for d in self.get_parameter("package_dirs").value if d]
+        self.root_frame = str(self.get_parameter("root_frame").value)
+        rate = float(self.get_parameter("publish_rate").value)
+        if not rate > 0.0:
+            raise TmkitError(f"publish_rate is {rate}", expected="a rate above 0 Hz")
+        self.movable_type = str(self.get_parameter("movable_type").value)
+        self.loaded = load(files, dirs, self.root_frame)
+        self.graph = self.loaded
+        self.config = self.graph.variables.default()
+        self.revision = 1
+        self.reparented: set[str] = set()
+        self.dynamic: list[str] = []  # frames on /tf: joints and movable frames
+        self.description_pub = self.create_publisher(String, "/robot_description", LATCHED)
+        self.static_pub = self.create_publisher(TFMessage, "/tf_static", LATCHED)
+        self.tf_pub = self.create_publisher(TFMessage, "/tf", TF)
+        self.graph_pub = self.create_publisher(SceneGraphMsg, "/scene/graph", LATCHED)
+        self.reparent_pub = self.create_publisher(ReparentEvent, "/scene/reparent", EVENTS)
+        self.markers_pub = self.create_publisher(MarkerArray, "/scene/markers", LATCHED)
+        self.create_subscription(JointState, "/joint_states", self.on_joint_states, 10)
+        self.create_service(GetScene, "/scene/get_scene", self.on_get_scene)
+        self.create_service(ApplyReparent, "/scene/apply_reparent", self.on_apply_reparent)
+        self.create_service(ResetScene, "/scene/reset", self.on_reset)
+        self.description_pub.publish(String(data=self.graph.metadata.robot_description))
+        self.publish_scene()
+        self.create_timer(1.0 / rate, self.publish_tf)
+        self.get_logger().info(
+            f"scene of {len(self.graph)} frames, {len(self.graph.variables)} variables "
+            f"from {', '.join(files)}"
+        )
+
+    # ------------------------------------------------------------ publishing
+    def stamp(self) -> Time:
+        return self.get_clock().now().to_msg()
+
+    def movable(self, name: str) -> bool:
+        frame = self.graph[name]
+        return frame.joint is None and (name in self.reparented or frame.isa(self.movable_type))
+
+    def publish_scene(self) -> None:
+        """The graph, /tf_static and markers (after a load, reparent or reset)."""
+        stamp = self.stamp()
+        graph = self.graph
+        self.dynamic = [n for n in graph.order if graph[n].joint is not None or self.movable(n)]
+        static = [n for n in graph.order if graph[n].joint is None and not self.movable(n)]
+        self.static_pub.publish(transforms_msg(graph, static, None, stamp, self.root_frame))
+        self.graph_pub.publish(scene_msg(graph, self.revision, stamp, self.root_frame))
+        self.markers_pub.publish(markers_msg(graph, stamp))
+        self.publish_tf()
+
+    def publish_tf(self) -> None:
+        if self.dynamic:
+            self.tf_pub.publish(
+                transforms_msg(self.graph, self.dynamic, self.config, self.stamp(), self.root_frame)
+            )
+
+    # ------------------------------------------------------------ inputs
+    def on_joint_states(self, msg: JointState) -> None:
+        table = self.graph.variables
+        values = {
+            name: position
+            for name, position in zip(msg.name, msg.position, strict=False)
+            if name in table  # mimic joints and other robots' joints are not variables
+        }
+        if values:
+            self.config = self.config.with_values(values)
+
+    def on_get_scene(
+        self, request: GetScene.Request, response: GetScene.Response
+    ) -> GetScene.Response:
+        response.scene = scene_msg(self.graph, self.revision, self.stamp(), self.root_frame)
+        response.robot_description = self.graph.metadata.robot_description
+        return response
+
+    def on_apply_reparent(
+        self, request: ApplyReparent.Request, response: ApplyReparent.Response
+    ) -> ApplyReparent.Response:
+        if request.expected_revision and request.expected_revision != self.revision:
+            response.success = False
+            response.reason = (
+                f"stale revision: the scene is at revision {self.revision}, "
+                f"the request expected {request.expected_revision}"
+            )
+            response.revision = self.revision
+            return response
+        new_parent = request.new_parent or self.graph.root
+        try:
+            old_parent = self.graph[request.frame].parent
+            graph = self.graph.reparent(request.frame, new_parent, self.config)
+        except TmkitError as error:
+            response.success = False
+            response.reason = str(error)
+            response.revision = self.revision
+            self.get_logger().warning(f"reparent refused: {error.message}")
+            return response
+        self.graph = graph
+        self.revision += 1
+        self.reparented.add(request.frame)
+        stamp = self.stamp()
+        self.reparent_pub.publish(
+            reparent_msg(graph, request.frame, old_parent, self.revision, stamp, self.root_frame)
+        )
+        self.publish_scene()
+        response.success = True
+        response.revision = self.revision
+        self.get_logger().info(
+            f"reparented {request.frame}: {old_parent} -> {new_parent} (revision {self.revision})"
+        )
+        return response
+
+    def on_reset(
+        self, request: ResetScene.Request, response: ResetScene.Response
+    ) -> ResetScene.Response:
+        self.graph = self.loaded
+        self.reparented.clear()
+        self.revision += 1
+        self.publish_scene()
+        response.success = True
+        response.message = f"scene reset to the loaded scene ({len(self.graph)} frames)"
+        response.revision = self.revision
+        return response
+
+
+def main(argv: list[str] | None = None) -> int:
+    rclpy.init(args=argv)
+    node: SceneNode | None = None
+    try:
+        try:
+            node = SceneNode()
+        except TmkitError as error:
+            rclpy.logging.get_logger("scene").error(f"cannot load the scene:\n{error}")
+            return EXIT_BAD_SCENE
+        except ParameterException as error:
+            rclpy.logging.get_logger("scene").error(f"bad parameters: {error}")
+            return EXIT_BAD_SCENE
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())
