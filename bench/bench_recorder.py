@@ -35,12 +35,33 @@ from support.bag_runs import (  # noqa: E402 (after the sys.path line)
 )
 from support.ros import exclusive_domain, ros_env  # noqa: E402 (after the sys.path line)
 
-from tmkit.bag import open_recording  # noqa: E402 (after the sys.path line)
+from tmkit.bag import (  # noqa: E402 (after the sys.path line)
+    BagWriter,
+    MessageDefinition,
+    TopicSpec,
+    WriterOptions,
+    open_recording,
+)
 
 
 def _cpu_s(process: psutil.Process) -> float:
     times = process.cpu_times()
     return float(times.user + times.system)
+
+
+def writer_throughput(work: Path, count: int = 50_000, size: int = 700) -> float:
+    """Messages per second the writer alone sustains (zstd chunks), for ``size``-byte
+    messages (a 17-joint JointState is about 700 B)."""
+    writer = BagWriter.create(work / "throughput.mcap", WriterOptions())
+    channel = writer.add_topic(
+        TopicSpec("/joint_states", MessageDefinition("sensor_msgs/msg/JointState", "ros2msg", ""))
+    )
+    data = bytes(range(256)) * (size // 256) + bytes(size % 256)
+    start = time.perf_counter()
+    for i in range(count):
+        writer.write(channel, i, i, data, time.monotonic_ns())
+    writer.close()
+    return count / (time.perf_counter() - start)
 
 
 def run(seconds: float, rate: float, tf_rate: float, work: Path) -> dict[str, object]:
@@ -108,6 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="bench_recorder_") as work:
         figures = run(args.seconds, args.rate, args.tf_rate, Path(work))
+        figures["writer_messages_per_s"] = writer_throughput(Path(work))
     published = figures["published"]
     recorded = figures["recorded"]
     print(
@@ -124,6 +146,9 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"file:                    {figures['file_mib']:.1f} MiB, {figures['chunks']} chunks, "
         f"compression {figures['compression_ratio']:.1f}x, complete: {figures['complete']}"
+    )
+    print(
+        f"writer alone:            {figures['writer_messages_per_s']:.0f} messages/s (700 B, zstd)"
     )
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2, sort_keys=True))
