@@ -27,7 +27,7 @@ from support.bag_runs import (
 )
 from support.ros import NodeProcess, executable, start_process
 
-from tmkit.bag import open_recording
+from tmkit.bag import Reliability, open_recording
 
 pytestmark = pytest.mark.integration
 
@@ -61,7 +61,11 @@ def test_every_published_message_is_recorded_and_the_file_closes_complete(
     wait_for_log(recorder, r"recording to ", 30)
     counts_file = tmp_path / "counts.json"
     source = start_source(
-        node_env, tmp_path, counts_file, seconds, ["--wait-for-subscribers", "--action-topics"]
+        node_env,
+        tmp_path,
+        counts_file,
+        seconds,
+        ["--wait-for-subscribers", "--action-topics", "--sensor-topic"],
     )
     processes.append(source)
     published = wait_for_counts(counts_file, source, 60 + seconds)
@@ -73,14 +77,19 @@ def test_every_published_message_is_recorded_and_the_file_closes_complete(
     assert recording.complete
     assert len(recording.chunks) >= 3  # closed by age (0.5 s) while recording
     topics = messages_by_topic(output)
+    best_effort = published.pop("/imu/data")
     for topic, count in published.items():
         assert len(topics.get(topic, [])) == count, f"{topic}: {count} published"
+    # A best-effort publisher is recorded with a best-effort subscription (a reliable one
+    # would not match it); DDS may drop such messages, here on one host hardly any.
+    assert len(topics["/imu/data"]) >= 0.9 * best_effort
     for topic in ("/joint_states", "/tf", "/plan/_action/feedback"):
         _assert_contiguous(topics[topic], topic)
 
     channels = {c.topic: c for c in recording.channels.values()}
     assert channels["/robot_description"].offered_qos(output)[0].latched
     assert not channels["/joint_states"].offered_qos(output)[0].latched
+    assert channels["/imu/data"].offered_qos(output)[0].reliability == Reliability.BEST_EFFORT
     assert channels["/joint_states"].metadata["topic_type_hash"].startswith("RIHS01_")
     # The recorded schemas decode the recorded bytes (as Foxglove's parser would).
     states = channels["/joint_states"]

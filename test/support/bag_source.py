@@ -10,6 +10,8 @@ It publishes, on the domain of its environment:
   ``--rate`` Hz, reliable, depth 100;
 - ``/tf`` (``tf2_msgs/TFMessage``, 3 transforms) at ``--tf-rate`` Hz, reliable, depth 100
   (the /tf convention);
+- with ``--sensor-topic``, ``/imu/data`` (``sensor_msgs/Imu``) at 100 Hz with the sensor
+  data QoS (best effort, depth 5), as IMU and camera drivers publish;
 - with ``--action-topics``, what an action server of ``tmkit_interfaces/action/Plan``
   named ``/plan`` publishes: ``/plan/_action/feedback`` (``Plan_FeedbackMessage``) at
   50 Hz and ``/plan/_action/status`` (``action_msgs/GoalStatusArray``, latched) at 5 Hz.
@@ -63,15 +65,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--counts", type=Path, required=True, help="JSON file of counts")
     parser.add_argument("--wait-for-subscribers", action="store_true")
     parser.add_argument("--action-topics", action="store_true")
+    parser.add_argument("--sensor-topic", action="store_true")
     args = parser.parse_args(argv)
 
     import rclpy
     from action_msgs.msg import GoalStatus, GoalStatusArray
     from geometry_msgs.msg import TransformStamped
     from rclpy.duration import Duration
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
     from rclpy.signals import SignalHandlerOptions
-    from sensor_msgs.msg import JointState
+    from sensor_msgs.msg import Imu, JointState
     from std_msgs.msg import String
     from tf2_msgs.msg import TFMessage
 
@@ -110,7 +113,14 @@ def main(argv: list[str] | None = None) -> int:
             (status_pub, status, 0.2, "/plan/_action/status"),
         ]
         periodic += [feedback_pub, status_pub]
-        counts.update({topic: 0 for *_, topic in actions})
+    if args.sensor_topic:
+        imu_pub = node.create_publisher(Imu, "/imu/data", qos_profile_sensor_data)
+        imu = Imu()
+        imu.header.frame_id = "imu_link"
+        imu.orientation.w = 1.0
+        actions.append((imu_pub, imu, 0.01, "/imu/data"))
+        periodic.append(imu_pub)
+    counts.update({topic: 0 for *_, topic in actions})
     print("bag_source: published /robot_description", flush=True)
 
     if args.wait_for_subscribers:
