@@ -26,15 +26,8 @@ from tmkit.bag.qos import (
     playback_qos,
     subscription_qos,
 )
-from tmkit.bag.reader import (
-    BagMessage,
-    ChannelInfo,
-    ChunkInfo,
-    Recording,
-    Truncation,
-    iter_messages,
-    open_recording,
-)
+from tmkit.bag.reader import iter_messages, open_recording
+from tmkit.bag.recording import BagMessage, ChannelInfo, ChunkInfo, Recording, Truncation
 from tmkit.bag.summary import BagSummary, TopicSummary, format_summary, summarize
 from tmkit.bag.topics import TopicFilter
 from tmkit.bag.writer import BagWriter, TopicSpec, WriterOptions

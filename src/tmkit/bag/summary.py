@@ -9,7 +9,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from tmkit.bag.errors import BagError
-from tmkit.bag.reader import Recording, Truncation, open_recording
+from tmkit.bag.reader import open_recording
+from tmkit.bag.recording import Recording, Truncation
 
 
 @dataclass(frozen=True)
