@@ -56,7 +56,10 @@ def test_unwritable_output_names_the_path(tmp_path: Path) -> None:
     blocker.write_text("not a directory")
     with pytest.raises(BagError) as caught:
         create_exclusive(blocker / "run.mcap")
-    assert str(blocker) in str(caught.value)
-    assert "Not a directory" in str(caught.value) or "File exists" in str(caught.value)
+    assert str(caught.value) == (
+        f"{blocker / 'run.mcap'}: cannot create the output: {blocker} is not a directory"
+    )
+    with pytest.raises(BagError, match="is not a directory"):
+        create_exclusive(blocker / "deeper" / "run.mcap")
     with pytest.raises(BagError, match="not a file name"):
         create_exclusive(Path("/"))

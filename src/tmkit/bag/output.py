@@ -42,6 +42,9 @@ def create_exclusive(path: Path) -> tuple[Path, int]:
         raise BagError(
             f"{path}: the output is not a file name", expected="a path like out/run.mcap"
         )
+    blocking = next((p for p in (path.parent, *path.parent.parents) if p.exists()), None)
+    if blocking is not None and not blocking.is_dir():
+        raise BagError(f"{path}: cannot create the output: {blocking} is not a directory")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as error:
