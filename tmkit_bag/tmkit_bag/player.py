@@ -57,7 +57,7 @@ CLOCK_TOPIC = "/clock"
 _NS = 1_000_000_000
 
 
-@dataclass
+@dataclass(frozen=True)
 class _Output:
     """A played topic: its publisher, whether it is latched, and its playback depth."""
 
