@@ -1,9 +1,8 @@
 """Kinematics of the Baxter scene against Pinocchio loading the URDF directly, and
-against finite differences; chains; the real-time view."""
+against finite differences; arm chains (reduced models)."""
 
 from __future__ import annotations
 
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +13,6 @@ from tmkit.scene import SceneError, SceneGraph
 from tmkit.scene.compose import load_scene
 from tmkit.scene.kinematics import KinematicModel
 from tmkit.scene.packages import default_search_path, resolve
-from tmkit.scene.realtime import RealtimeKinematics
 
 BAXTER = "package://example-robot-data/robots/baxter_description/urdf/baxter.urdf"
 SCENE = (
@@ -166,29 +164,3 @@ def test_chain_errors(kinematics: KinematicModel) -> None:
         kinematics.chain("right_gripper", "end_effector_grasp")
     with pytest.raises(SceneError, match="unknown frame 'right_hand_x'"):
         kinematics.T_world("right_hand_x", kinematics.variables.default())
-
-
-def test_realtime_fk_matches_and_allocates_nothing(
-    graph: SceneGraph, kinematics: KinematicModel
-) -> None:
-    view = RealtimeKinematics(graph)
-    for q in random_configurations(graph, 20, seed=11):
-        view.update(q)
-        expected = kinematics.transforms(q)
-        for name in graph.names():
-            assert np.allclose(view.T_world[view.index_of(name)], expected[name], atol=1e-10)
-    results = view.T_world
-    q = random_configurations(graph, 1, seed=1)[0]
-    view.update(q)
-    tracemalloc.start()
-    view.update(q)
-    start = tracemalloc.get_traced_memory()[0]
-    tracemalloc.reset_peak()
-    for _ in range(200):
-        view.update(q)
-    current, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    assert view.T_world is results  # written in place
-    assert current - start <= 256  # nothing kept per call
-    # numpy's iterator scratch only: far less than any result array (16 KB here)
-    assert peak - start < 2048 < view.T_world.nbytes

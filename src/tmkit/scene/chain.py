@@ -92,9 +92,8 @@ class Chain:
         vector = np.asarray(q, dtype=np.float64)
         if self._identity_map:
             return vector
-        np.take(vector, self._q_variable, out=self._q_reduced)
-        self._q_reduced *= self._q_multiplier
-        self._q_reduced += self._q_offset
+        np.matmul(self.dq_reduced_dq, vector, out=self._q_reduced)
+        np.add(self._q_reduced, self._q_offset, out=self._q_reduced)
         return self._q_reduced
 
     def fk(self, q: npt.ArrayLike) -> Transform:

@@ -34,6 +34,7 @@ from tmkit.scene.graph import SceneMetadata
 
 T = TypeVar("T")
 _JOINT_KINDS = tuple(JointKind)  # index = stored value
+_NO_TYPES: frozenset[str] = frozenset()
 
 
 class MappedScene(Protocol):
@@ -123,9 +124,16 @@ def _meshes(mapped: MappedScene, table: np.ndarray[Any, Any], strings: list[str]
                     raise ValueError("a mesh buffer lies outside the file")
                 vertices = np.frombuffer(mapped.map, fmt.VERTEX, 3 * v_n, v_off).reshape(v_n, 3)
                 triangles = np.frombuffer(mapped.map, fmt.INDEX, 3 * t_n, t_off).reshape(t_n, 3)
-                data = MeshData(vertices, triangles, strings[sha])
+                data = _assemble(
+                    MeshData, {"vertices": vertices, "triangles": triangles, "sha256": strings[sha]}
+                )
                 data_by_offset[v_off] = data
-        result.append(Mesh(strings[uri], strings[path], tuple(scale), data))
+        result.append(
+            _assemble(
+                Mesh,
+                {"uri": strings[uri], "path": strings[path], "scale": tuple(scale), "data": data},
+            )
+        )
     return result
 
 
@@ -162,7 +170,7 @@ def _geometries(
                     "visual": visual == 1,
                     "collision": collision == 1,
                     "no_shadow": no_shadow == 1,
-                    "types": frozenset(types[t_first : t_first + t_n]),
+                    "types": frozenset(types[t_first : t_first + t_n]) if t_n else _NO_TYPES,
                 },
             )
         )

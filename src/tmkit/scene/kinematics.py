@@ -124,9 +124,10 @@ class KinematicModel:
             and np.all(self._q_multiplier == 1.0)
             and np.all(self._q_offset == 0.0)
         )
-        # d q_pin / d q: Jacobians with respect to the variables.
+        # d q_pin / d q: Jacobians with respect to the variables, and the map itself.
         self.dq_pin_dq = np.zeros((model.nv, len(self.variables)))
         self.dq_pin_dq[np.arange(model.nv), self._q_variable] = self._q_multiplier
+        self._has_offsets = bool(np.any(self._q_offset != 0.0))
 
     def copy(self) -> KinematicModel:
         """The same model with its own Pinocchio data (for another thread)."""
@@ -144,13 +145,15 @@ class KinematicModel:
         return fid
 
     def q_pin(self, q: npt.ArrayLike | Configuration) -> Vector:
-        """Pinocchio's configuration for variables ``q`` (a view reused by the next call)."""
+        """Pinocchio's configuration for variables ``q`` (finite values; the result is a
+        buffer reused by the next call)."""
         vector = q.vector if isinstance(q, Configuration) else np.asarray(q, dtype=np.float64)
         if self._identity_map:
             return vector
-        np.take(vector, self._q_variable, out=self._q_pin)
-        self._q_pin *= self._q_multiplier
-        self._q_pin += self._q_offset
+        # One product with the (one entry per row) map: faster than take-scale-shift.
+        np.matmul(self.dq_pin_dq, vector, out=self._q_pin)
+        if self._has_offsets:
+            np.add(self._q_pin, self._q_offset, out=self._q_pin)
         return self._q_pin
 
     def T_world(self, name: str, q: npt.ArrayLike | Configuration) -> Transform:

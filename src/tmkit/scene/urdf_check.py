@@ -104,6 +104,9 @@ class _Checker:
             self.link(link, name)
         if not links:
             raise self.fail(root, "the robot has no links", "at least one <link>")
+        for material in root.findall("material"):
+            if material.find("color") is not None:
+                self.numbers(material.find("color"), "rgba", 4)
         parents: dict[str, str] = {}
         joints: dict[str, Any] = {}
         for joint in root.findall("joint"):
@@ -196,10 +199,17 @@ class _Checker:
                     needle=f'"{link}"',
                 )
             ends.append(link)
-        origin = joint.find("origin")
-        if origin is not None:
-            self.numbers(origin, "xyz", 3)
-            self.numbers(origin, "rpy", 3)
+        self.origin(joint)
+        for tag, attributes in (
+            ("calibration", ("rising", "falling")),
+            (
+                "safety_controller",
+                ("soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity"),
+            ),
+        ):
+            element = joint.find(tag)
+            for attribute in attributes if element is not None else ():
+                self.numbers(element, attribute, 1)
         axis = joint.find("axis")
         if axis is not None:
             self.numbers(axis, "xyz", 3)
@@ -223,19 +233,23 @@ class _Checker:
                 )
         return ends[0], ends[1]
 
+    def origin(self, element: Any) -> None:
+        origin = element.find("origin")
+        if origin is not None:
+            self.numbers(origin, "xyz", 3)
+            self.numbers(origin, "rpy", 3)
+
     def link(self, link: Any, name: str) -> None:
         for role in ("visual", "collision"):
             for index, element in enumerate(link.findall(role)):
-                origin = element.find("origin")
-                if origin is not None:
-                    self.numbers(origin, "xyz", 3)
-                    self.numbers(origin, "rpy", 3)
+                self.origin(element)
                 self.geometry(element, name, role, index)
                 material = element.find("material")
                 if material is not None and material.find("color") is not None:
                     self.numbers(material.find("color"), "rgba", 4)
         inertial = link.find("inertial")
         if inertial is not None:
+            self.origin(inertial)
             mass = inertial.find("mass")
             if mass is not None:
                 self.numbers(mass, "value", 1)
