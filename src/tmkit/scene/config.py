@@ -19,6 +19,7 @@ import numpy.typing as npt
 
 from tmkit.errors import one_of
 from tmkit.scene.errors import SceneError
+from tmkit.scene.frame import Frame
 
 Vector = npt.NDArray[np.float64]
 
@@ -172,3 +173,44 @@ class Configuration:
         shown = ", ".join(f"{k}={v:.4g}" for k, v in list(self.as_dict().items())[:6])
         more = ", ..." if len(self.table) > 6 else ""
         return f"Configuration({shown}{more})"
+
+
+def variables_of(frames: Iterable[Frame]) -> VariableTable:
+    """The variables of ``frames`` in order of first use by a joint. A variable shared
+    by several joints (mimics) gets the intersection of their limits, each joint's
+    limits converted through its multiplier and offset."""
+    found: dict[str, Variable] = {}
+    for frame in frames:
+        joint = frame.joint
+        if joint is None:
+            continue
+        lower, upper, velocity, effort = -math.inf, math.inf, None, None
+        if joint.limits is not None and joint.multiplier != 0.0:
+            m, o = joint.multiplier, joint.offset
+            a, b = (joint.limits.lower - o) / m, (joint.limits.upper - o) / m
+            lower, upper = min(a, b) + 0.0, max(a, b) + 0.0  # no -0.0
+            if joint.limits.velocity is not None:
+                velocity = joint.limits.velocity / abs(m)
+            effort = joint.limits.effort
+        old = found.get(joint.variable)
+        if old is not None:
+            lower, upper = max(lower, old.lower), min(upper, old.upper)
+            velocity = _min_known(velocity, old.velocity)
+            effort = _min_known(effort, old.effort)
+            if lower > upper:
+                raise SceneError(
+                    f"joints sharing variable '{joint.variable}' have limits with no common "
+                    f"value (frame '{frame.name}')",
+                    location=frame.origin,
+                    expected="overlapping limits",
+                )
+        found[joint.variable] = Variable(joint.variable, lower, upper, velocity, effort)
+    return VariableTable(found.values())
+
+
+def _min_known(a: float | None, b: float | None) -> float | None:
+    if a is None:
+        return b
+    if b is None:
+        return a
+    return min(a, b)

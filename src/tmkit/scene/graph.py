@@ -17,26 +17,20 @@ take a :class:`~tmkit.scene.config.Configuration` (``None`` means the default on
 from __future__ import annotations
 
 import functools
-import math
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
 from tmkit.errors import one_of
-from tmkit.scene.config import Configuration, Variable, VariableTable
+from tmkit.scene.config import Configuration, VariableTable, variables_of
 from tmkit.scene.errors import SceneError
 from tmkit.scene.frame import Frame, local_transform
+from tmkit.scene.graph_index import Children, add_child, index_frames, kids_of, remove_child
 from tmkit.scene.pmap import PMap
 from tmkit.scene.transforms import Transform, inverse
 
 DEFAULT_ROOT = "world"
-
-#: The children of one parent: a tuple while there are few (copying it is cheaper than
-#: any tree), a persistent map child -> stamp once there are many.
-Kids = tuple[str, ...] | PMap[str, int]
-Children = PMap[str, Kids]
-SMALL_DEGREE = 32
 
 
 @dataclass(frozen=True)
@@ -98,62 +92,14 @@ class SceneGraph:
     ) -> SceneGraph:
         """A graph of ``frames`` (any order). Checks unique names, known parents, no
         cycles and that allowed pairs name frames; raises :class:`SceneError` otherwise."""
-        frame_list = list(frames)
-        by_name: dict[str, Frame] = {}
-        children: dict[str, list[str]] = {}
-        parents_first = True  # then no cycle is possible: no reachability search needed
-        for frame in frame_list:
-            name, parent = frame.name, frame.parent
-            if name == root or name in by_name:
-                raise _duplicate(frame, by_name.get(name), root)
-            if parent != root and parent not in by_name:
-                parents_first = False
-            by_name[name] = frame
-            siblings = children.get(parent)
-            if siblings is None:
-                children[parent] = [name]
-            else:
-                siblings.append(name)
-        if not parents_first:
-            for frame in frame_list:
-                if frame.parent != root and frame.parent not in by_name:
-                    raise SceneError(
-                        f"unknown parent frame '{frame.parent}' of frame '{frame.name}'",
-                        location=frame.origin,
-                        expected=one_of(n for n in [root, *by_name] if n != frame.name),
-                    )
-            reachable = set(_reachable(root, children))
-            if len(reachable) != len(frame_list):
-                looped = sorted(set(by_name) - reachable)
-                raise SceneError(
-                    f"frames form a cycle and never reach the root '{root}': " + ", ".join(looped),
-                    location=by_name[looped[0]].origin,
-                    expected="every frame's chain of parents to end at the root",
-                )
-        allowed_pairs = frozenset((a, b) if a <= b else (b, a) for a, b in allowed)
-        named = {a for a, _ in allowed_pairs} | {b for _, b in allowed_pairs}
-        unknown = named - by_name.keys()
-        if unknown:
-            raise SceneError(
-                f"allowed collision names unknown frame '{min(unknown)}'",
-                expected=one_of(by_name),
-            )
-        stamps = {frame.name: i for i, frame in enumerate(frame_list)}
+        index = index_frames(frames, root, allowed)
         return cls(
             root,
-            PMap.from_items(by_name.items()),
-            PMap.from_items(
-                (
-                    parent,
-                    tuple(names)
-                    if len(names) <= SMALL_DEGREE
-                    else PMap.from_items((c, stamps[c]) for c in names),
-                )
-                for parent, names in children.items()
-            ),
-            allowed_pairs,
+            index.frames,
+            index.children,
+            index.allowed,
             metadata or SceneMetadata(),
-            stamp=len(frame_list),
+            stamp=index.stamp,
         )
 
     # ------------------------------------------------------------------ queries
@@ -221,12 +167,7 @@ class SceneGraph:
         return self._kids(self.require(name))
 
     def _kids(self, name: str) -> tuple[str, ...]:
-        kids = self._children.get(name)
-        if kids is None:
-            return ()
-        if isinstance(kids, tuple):
-            return kids
-        return tuple(sorted(kids, key=kids.__getitem__))
+        return kids_of(self._children, name)
 
     def parent(self, name: str) -> str:
         return self[name].parent
@@ -283,34 +224,7 @@ class SceneGraph:
     def variables(self) -> VariableTable:
         """The configuration variables, in order of first use by a joint (frame order).
         A variable shared by several joints gets the intersection of their limits."""
-        found: dict[str, Variable] = {}
-        for frame in self.frames():
-            joint = frame.joint
-            if joint is None:
-                continue
-            lower, upper, velocity, effort = -math.inf, math.inf, None, None
-            if joint.limits is not None and joint.multiplier != 0.0:
-                m, o = joint.multiplier, joint.offset
-                a, b = (joint.limits.lower - o) / m, (joint.limits.upper - o) / m
-                lower, upper = min(a, b) + 0.0, max(a, b) + 0.0  # no -0.0
-                if joint.limits.velocity is not None:
-                    velocity = joint.limits.velocity / abs(m)
-                if joint.limits.effort is not None:
-                    effort = joint.limits.effort
-            old = found.get(joint.variable)
-            if old is not None:
-                lower, upper = max(lower, old.lower), min(upper, old.upper)
-                velocity = _min_known(velocity, old.velocity)
-                effort = _min_known(effort, old.effort)
-                if lower > upper:
-                    raise SceneError(
-                        f"joints sharing variable '{joint.variable}' have limits with no "
-                        f"common value (frame '{frame.name}')",
-                        location=frame.origin,
-                        expected="overlapping limits",
-                    )
-            found[joint.variable] = Variable(joint.variable, lower, upper, velocity, effort)
-        return VariableTable(found.values())
+        return variables_of(self.frames())
 
     # ------------------------------------------------------------------ poses
     def local_transform(self, name: str, config: Configuration | None = None) -> Transform:
@@ -354,7 +268,7 @@ class SceneGraph:
         self.require(frame.parent, f"parent frame of '{frame.name}'")
         return self._derive(
             self._frames.set(frame.name, frame),
-            self._add_child(self._children, frame.parent, frame.name),
+            add_child(self._children, frame.parent, frame.name, self._stamp),
             keep_variables=frame.joint is None,
             stamp=self._stamp + 1,
         )
@@ -369,7 +283,7 @@ class SceneGraph:
                 f"frame '{name}' has children and cannot be removed: {', '.join(below)}",
                 expected="a frame without children (remove or reparent them first)",
             )
-        children = _remove_child(self._children, frame.parent, name)
+        children = remove_child(self._children, frame.parent, name)
         allowed = self._allowed
         if any(name in pair for pair in allowed):
             allowed = frozenset(p for p in allowed if name not in p)
@@ -389,10 +303,10 @@ class SceneGraph:
                 keep_order=True,
             )
         self._check_new_parent(frame.name, frame.parent)
-        children = _remove_child(self._children, old.parent, frame.name)
+        children = remove_child(self._children, old.parent, frame.name)
         return self._derive(
             self._frames.set(frame.name, frame),
-            self._add_child(children, frame.parent, frame.name),
+            add_child(children, frame.parent, frame.name, self._stamp),
             keep_variables=old.joint == frame.joint,
             stamp=self._stamp + 1,
         )
@@ -467,52 +381,5 @@ class SceneGraph:
             self._stamp if stamp is None else stamp,
         )
 
-    def _add_child(self, children: Children, parent: str, child: str) -> Children:
-        kids = children.get(parent, ())
-        if isinstance(kids, tuple) and len(kids) < SMALL_DEGREE:
-            return children.set(parent, (*kids, child))
-        if isinstance(kids, tuple):  # grown past small: stamps in the tuple's order
-            kids = PMap.from_items((c, i) for i, c in enumerate(kids))
-        return children.set(parent, kids.set(child, self._stamp))
-
     def __repr__(self) -> str:
         return f"SceneGraph({len(self)} frames under '{self._root}')"
-
-
-def _duplicate(frame: Frame, first: Frame | None, root: str) -> SceneError:
-    if first is None:
-        return SceneError(
-            f"frame '{frame.name}' has the name of the global root",
-            location=frame.origin,
-            expected="another name",
-        )
-    where = f" (first defined at {first.origin})" if first.origin else ""
-    return SceneError(
-        f"duplicate frame '{frame.name}'{where}",
-        location=frame.origin,
-        expected="a frame name not used before",
-    )
-
-
-def _remove_child(children: Children, parent: str, child: str) -> Children:
-    kids = children[parent]
-    rest: Kids = (
-        tuple(c for c in kids if c != child) if isinstance(kids, tuple) else kids.delete(child)
-    )
-    return children.set(parent, rest) if len(rest) else children.delete(parent)
-
-
-def _reachable(root: str, children: dict[str, list[str]]) -> Iterator[str]:
-    stack = list(children.get(root, ()))
-    while stack:
-        name = stack.pop()
-        yield name
-        stack.extend(children.get(name, ()))
-
-
-def _min_known(a: float | None, b: float | None) -> float | None:
-    if a is None:
-        return b
-    if b is None:
-        return a
-    return min(a, b)
