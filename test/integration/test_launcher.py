@@ -247,7 +247,7 @@ nodes:
     package: demo_pkg
     executable: demo_node
     arguments: [--service, /offered, --pid-file, {pid_file}]
-    ready: {{services: [/offered, /never], actions: [/nor_this], timeout: 3}}
+    ready: {{services: [/offered, /never], actions: [/nor_this], timeout: 10}}
   - name: never_started
     package: demo_pkg
     executable: demo_node
@@ -255,7 +255,9 @@ nodes:
     launcher = start(tmp_path, graph, node_env, prefix, launchers)
     assert launcher.stop(None, timeout=40) == 1
     err = launcher.err()
-    assert "lazy: not up within 3 s: still missing service /never, action /nor_this" in err
+    # 10 s: Fast DDS sometimes takes ~2.5 s to match endpoints (a missed first
+    # announcement waits for the next one), so what is offered must have time to show.
+    assert "lazy: not up within 10 s: still missing service /never, action /nor_this" in err
     assert "required node 'lazy' failed" in err
     assert "never_started: started" not in err
     assert not any(process_alive(p) for p in pids_in(pid_file))
