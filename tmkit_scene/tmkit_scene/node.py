@@ -43,6 +43,11 @@ from tmkit_scene.convert import markers_msg, reparent_msg, scene_msg, transforms
 EXIT_OK = 0
 EXIT_BAD_SCENE = 2
 
+
+class BadParameterError(Exception):
+    """A parameter of the node has a value it cannot use."""
+
+
 LATCHED = QoSProfile(
     depth=1,
     history=HistoryPolicy.KEEP_LAST,
@@ -70,12 +75,12 @@ class SceneNode(Node):
         self.declare_parameter("movable_type", "moveable")
         files = [f for f in self.get_parameter("scene_files").value if f]
         if not files:
-            raise TmkitError("parameter scene_files is empty", expected="one or more scene files")
+            raise BadParameterError("scene_files is empty: give one or more scene sources")
         dirs = [d for d in self.get_parameter("package_dirs").value if d]
         self.root_frame = str(self.get_parameter("root_frame").value)
         rate = float(self.get_parameter("publish_rate").value)
         if not rate > 0.0:
-            raise TmkitError(f"publish_rate is {rate}", expected="a rate above 0 Hz")
+            raise BadParameterError(f"publish_rate is {rate}: it must be above 0 Hz")
         self.movable_type = str(self.get_parameter("movable_type").value)
         self.loaded = load(files, dirs, self.root_frame)
         self.graph = self.loaded
@@ -202,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
         except TmkitError as error:
             rclpy.logging.get_logger("scene").error(f"cannot load the scene:\n{error}")
             return EXIT_BAD_SCENE
-        except ParameterException as error:
+        except (ParameterException, BadParameterError) as error:
             rclpy.logging.get_logger("scene").error(f"bad parameters: {error}")
             return EXIT_BAD_SCENE
         rclpy.spin(node)
