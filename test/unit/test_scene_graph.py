@@ -41,14 +41,23 @@ def arm_scene(extra_objects: int = 0) -> SceneGraph:
             "finger_mimic",
             "elbow",
             from_translation_rpy((0.3, 0.02, 0)),
-            Joint(JointKind.PRISMATIC, (0, 1, 0), "slide", multiplier=-1.0,
-                  limits=Limits(-0.08, 0)),
+            Joint(
+                JointKind.PRISMATIC, (0, 1, 0), "slide", multiplier=-1.0, limits=Limits(-0.08, 0)
+            ),
         ),
         Frame("gripper", "slide", from_translation_rpy((0.05, 0, 0), (0, math.pi / 2, 0))),
-        Frame("table", "world", from_translation_rpy((0.6, 0, 0.2)),
-              geometry=(Geometry(Box((1.0, 1.0, 0.02)), types=frozenset({"surface"})),)),
-        Frame("block", "table", from_translation_rpy((0.1, 0.1, 0.035), (0, 0, 0.4)),
-              geometry=(Geometry(Box((0.05, 0.05, 0.05)), types=frozenset({"moveable"})),)),
+        Frame(
+            "table",
+            "world",
+            from_translation_rpy((0.6, 0, 0.2)),
+            geometry=(Geometry(Box((1.0, 1.0, 0.02)), types=frozenset({"surface"})),),
+        ),
+        Frame(
+            "block",
+            "table",
+            from_translation_rpy((0.1, 0.1, 0.035), (0, 0, 0.4)),
+            geometry=(Geometry(Box((0.05, 0.05, 0.05)), types=frozenset({"moveable"})),),
+        ),
         Frame("block_top", "block", from_translation_rpy((0, 0, 0.025))),
     ]
     for i in range(extra_objects):
