@@ -155,6 +155,8 @@ def main() -> int:
         compile_ = repeat(lambda: write_compiled(graph, path), 10)
         size = path.stat().st_size
         rows.append(("compile (encode + atomic write, after parse)", "-", fmt_time(compile_, "ms")))
+        whole = (parse[0] + compile_[0], parse[1] + compile_[1])
+        rows.append(("compile from sources (parse + write)", "-", fmt_time(whole, "s")))
         rows.append(("compiled file size", "-", f"{size / 2**20:.2f} MiB"))
         load = repeat(lambda: load_compiled(path), loads)
         rows.append(("compiled load (mmap, checksums, graph)", "<= 1 ms", fmt_time(load, "ms")))

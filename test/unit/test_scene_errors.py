@@ -342,3 +342,10 @@ def test_baxter_with_a_wrong_parent_for_a_table(tmp_path: Path) -> None:
     with pytest.raises(SceneError) as info:
         load_scene([BAXTER_URDF, path], load_meshes=False)
     check(info.value, path, 2, 12, "unknown parent frame 'right_grippr'", "one of:", "right_grippr")
+
+
+def test_values_must_be_finite(tmp_path: Path) -> None:
+    error, path = load_error(
+        tmp_path, "def big 1e300 * 1e300;\nframe a { translation [big, 0, 0]; }\n"
+    )
+    check(error, path, 2, 23, "not a finite number", "[x, y, z] in m (finite)", "[big, 0, 0]")

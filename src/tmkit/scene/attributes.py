@@ -9,6 +9,7 @@ the value, saying what was expected.
 from __future__ import annotations
 
 import enum
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -122,6 +123,12 @@ def convert(attribute: Attribute, spec: AttributeSpec, defs: Mapping[str, Value]
     if isinstance(value, String):
         raise wrong("a string")
     number = evaluate(value, defs)
+    if not all(math.isfinite(v) for v in (number if isinstance(number, tuple) else (number,))):
+        raise SceneError(
+            f"attribute '{attribute.name}' has a value that is not a finite number",
+            location=where,
+            expected=spec.expected() + " (finite)",
+        )
     if spec.kind in (Kind.BOOL, Kind.FLAG):
         if number in (0.0, 1.0):
             return number == 1.0
