@@ -123,10 +123,7 @@ class _Mapped:
         tables_offset, tables_size, data_offset, data_size, tables_hash, data_hash = fields[4:]
         if tables_offset + tables_size > size or data_offset + data_size > size:
             raise self.error("is damaged: its sections lie outside the file")
-        self.info = fmt_info = CompiledInfo(
-            version, file_size, tables_size, data_size, tables_hash, data_hash
-        )
-        del fmt_info
+        self.info = CompiledInfo(version, file_size, tables_size, data_size, tables_hash, data_hash)
         buffer = memoryview(self.map)
         digest = xxhash.xxh3_64()
         digest.update(buffer[: fmt.HASHED_HEADER_BYTES])
