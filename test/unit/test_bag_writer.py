@@ -226,5 +226,8 @@ def test_a_write_error_keeps_what_was_written_readable(tmp_path: Path) -> None:
     kept.write_bytes(bytes(received))
     recording = open_recording(kept)
     assert recording.truncation is not None
-    assert recording.message_count <= writer.counts.messages_in_closed_chunks
-    assert recording.message_count > 0
+    # What the reader got is a prefix of what was written: every chunk that reached it
+    # whole (possibly including the one whose index records failed to follow it).
+    assert 0 < recording.message_count <= writer.counts.messages
+    log_times = [m.log_time_ns for m in iter_messages(recording)]
+    assert log_times == list(range(len(log_times)))
