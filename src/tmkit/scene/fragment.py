@@ -50,6 +50,34 @@ def combine(fragments: Sequence[SceneFragment]) -> SceneGraph:
     fragment (or be the root); all fragments must share the root's name."""
     if not fragments:
         raise SceneError("no scene fragments to compose", expected="one or more scenes")
+    if len(fragments) == 1:  # the common case: the graph's own checks suffice ...
+        only = fragments[0]
+        try:
+            return SceneGraph.from_frames(
+                only.frames, root=only.root, allowed=only.allowed, metadata=only.metadata
+            )
+        except SceneError:
+            _check(fragments)  # ... and a failure is explained in terms of the files
+            raise
+    _check(fragments)
+    allowed = [pair for fragment in fragments for pair in fragment.allowed]
+    descriptions = [f.metadata.robot_description for f in fragments]
+    metadata = SceneMetadata(
+        sources=tuple(s for f in fragments for s in f.metadata.sources),
+        robot_description=next((d for d in descriptions if d), ""),
+        urdf_paths=tuple(p for f in fragments for p in f.metadata.urdf_paths),
+    )
+    return SceneGraph.from_frames(
+        (frame for fragment in fragments for frame in fragment.frames),
+        root=fragments[0].root,
+        allowed=allowed,
+        metadata=metadata,
+    )
+
+
+def _check(fragments: Sequence[SceneFragment]) -> None:
+    """Raise for fragments that do not compose: different roots, a frame name used
+    twice, a parent that no fragment defines."""
     root = fragments[0].root
     known = {root}
     total = 1
@@ -74,19 +102,6 @@ def combine(fragments: Sequence[SceneFragment]) -> SceneGraph:
                     location=frame.origin,
                     expected=one_of(known),
                 )
-    allowed = [pair for fragment in fragments for pair in fragment.allowed]
-    descriptions = [f.metadata.robot_description for f in fragments]
-    metadata = SceneMetadata(
-        sources=tuple(s for f in fragments for s in f.metadata.sources),
-        robot_description=next((d for d in descriptions if d), ""),
-        urdf_paths=tuple(p for f in fragments for p in f.metadata.urdf_paths),
-    )
-    return SceneGraph.from_frames(
-        (frame for fragment in fragments for frame in fragment.frames),
-        root=root,
-        allowed=allowed,
-        metadata=metadata,
-    )
 
 
 def _duplicates(fragments: Sequence[SceneFragment]) -> None:

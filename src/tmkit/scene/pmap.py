@@ -169,14 +169,13 @@ def _build(leaves: list[_Leaf], shift: int) -> _Node:
     if len(groups) == 1 and all(leaf[0] == first for leaf in leaves):
         return _Collision(first, tuple(leaves))
     bitmap = 0
-    for index in groups:
-        bitmap |= 1 << index
+    children: list[_Node] = []
     deeper = shift + _BITS
-    children = tuple(
-        group[0] if len(group) == 1 else _build(group, deeper)
-        for _, group in sorted(groups.items())
-    )
-    return _Branch(bitmap, children)
+    for index in sorted(groups):
+        bitmap |= 1 << index
+        group = groups[index]
+        children.append(group[0] if len(group) == 1 else _build(group, deeper))
+    return _Branch(bitmap, tuple(children))
 
 
 def _walk(node: _Node | None) -> Iterator[_Leaf]:
