@@ -1,0 +1,6 @@
+; The Sussman anomaly: C is on A; the goal is A on B on C.
+(define (problem sussman)
+  (:domain blocksworld)
+  (:objects a b c - block)
+  (:init (on c a) (ontable a) (ontable b) (clear c) (clear b) (handempty))
+  (:goal (and (on a b) (on b c))))
