@@ -174,6 +174,28 @@ def main() -> int:
         jac = per_call(lambda: chain.jacobian(q_chain), 20000)
         rows.append(("Jacobian of an arm chain", "-", fmt_time(jac, "us")))
 
+        from tmkit.scene.realtime import RealtimeKinematics
+
+        view = RealtimeKinematics(graph)
+        q_all = chain.full_vector(q_chain)
+        every = per_call(lambda: view.update(q_all), 2000)
+        rows.append((f"FK of all {len(graph)} frames (real-time view)", "-", fmt_time(every, "us")))
+        tracemalloc.start()
+        view.update(q_all)
+        start = tracemalloc.get_traced_memory()[0]
+        tracemalloc.reset_peak()
+        for _ in range(100):
+            view.update(q_all)
+        current, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        rows.append(
+            (
+                "real-time FK: bytes allocated per call",
+                "0",
+                f"{(current - start) / 100:.0f} B kept, {peak - start} B transient (numpy)",
+            )
+        )
+
         checker = CollisionChecker(graph, kinematics)
         rng = np.random.default_rng(1)
         base = graph.variables.default()
