@@ -1,0 +1,195 @@
+"""The ground task: indexed fluents and actions with propositional conditions and effects.
+
+What the grounder (:mod:`tmkit.task.grounding`) produces and the planners consume. Only
+*changing* facts remain: boolean fluents (``atoms``) and object-valued fluents
+(``fluents``, each with the finite set of values it can take); facts that never change
+were folded into the formulas. Objects are coded by their index in ``objects``;
+``UNDEFINED`` (-1) is the value of an undefined object fluent.
+
+Ground formulas are in negation normal form over :class:`GAtom` (a boolean fluent),
+:class:`GValue` (an object fluent has a value), :class:`GSame` (two object fluents
+have the same defined value) and :class:`GDerived` (a derived atom). The functions at
+the end simulate the task on :class:`GState` values (used to report the states along
+a plan); the validator (:mod:`tmkit.task.validator`) checks plans on its own path.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from tmkit.task.model import FluentKey, GroundAtom, Problem
+
+UNDEFINED = -1
+
+
+@dataclass(frozen=True, slots=True)
+class GConst:
+    value: bool
+
+
+GTRUE = GConst(True)
+GFALSE = GConst(False)
+
+
+@dataclass(frozen=True, slots=True)
+class GAtom:
+    index: int
+
+
+@dataclass(frozen=True, slots=True)
+class GValue:
+    fluent: int
+    value: int
+
+
+@dataclass(frozen=True, slots=True)
+class GSame:
+    left: int
+    right: int
+
+
+@dataclass(frozen=True, slots=True)
+class GDerived:
+    index: int
+
+
+@dataclass(frozen=True, slots=True)
+class GNot:
+    arg: GFormula
+
+
+@dataclass(frozen=True, slots=True)
+class GAnd:
+    args: tuple[GFormula, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class GOr:
+    args: tuple[GFormula, ...]
+
+
+GFormula = GConst | GAtom | GValue | GSame | GDerived | GNot | GAnd | GOr
+
+
+@dataclass(frozen=True, slots=True)
+class GCopy:
+    """An assigned value taken from another object fluent (its value before the action)."""
+
+    fluent: int
+
+
+ValueExpr = int | GCopy
+
+
+@dataclass(frozen=True, slots=True)
+class GEffect:
+    """When ``condition`` holds before the action: delete, add, assign (add wins)."""
+
+    condition: GFormula
+    adds: tuple[int, ...] = ()
+    dels: tuple[int, ...] = ()
+    assigns: tuple[tuple[int, ValueExpr], ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class GroundAction:
+    name: str
+    args: tuple[str, ...]
+    precondition: GFormula
+    effects: tuple[GEffect, ...]
+
+
+@dataclass(frozen=True)
+class GroundTask:
+    """The reachable, simplified ground task of a problem."""
+
+    problem: Problem
+    objects: tuple[str, ...]
+    atoms: tuple[GroundAtom, ...]
+    fluents: tuple[FluentKey, ...]
+    domains: tuple[tuple[int, ...], ...]
+    derived_atoms: tuple[GroundAtom, ...]
+    derived_bodies: tuple[GFormula, ...]
+    derived_order: tuple[tuple[int, ...], ...]
+    actions: tuple[GroundAction, ...]
+    init_atoms: frozenset[int]
+    init_values: tuple[int, ...]
+    goal: GFormula
+    derived_constants: Mapping[GroundAtom, bool]
+    constant_atoms: frozenset[GroundAtom]
+    constant_values: Mapping[FluentKey, int]
+
+    def action_index(self) -> dict[tuple[str, tuple[str, ...]], int]:
+        return {(a.name, a.args): i for i, a in enumerate(self.actions)}
+
+    def initial_state(self) -> GState:
+        return GState(self.init_atoms, self.init_values)
+
+
+@dataclass(frozen=True, slots=True)
+class GState:
+    atoms: frozenset[int]
+    values: tuple[int, ...]
+
+
+def holds(formula: GFormula, state: GState, derived: frozenset[int] | set[int]) -> bool:
+    if isinstance(formula, GAtom):
+        return formula.index in state.atoms
+    if isinstance(formula, GValue):
+        return state.values[formula.fluent] == formula.value
+    if isinstance(formula, GSame):
+        left = state.values[formula.left]
+        return left != UNDEFINED and left == state.values[formula.right]
+    if isinstance(formula, GDerived):
+        return formula.index in derived
+    if isinstance(formula, GNot):
+        return not holds(formula.arg, state, derived)
+    if isinstance(formula, GAnd):
+        return all(holds(a, state, derived) for a in formula.args)
+    if isinstance(formula, GOr):
+        return any(holds(a, state, derived) for a in formula.args)
+    return formula.value
+
+
+def derive(task: GroundTask, state: GState) -> frozenset[int]:
+    """The derived atoms true in ``state`` (stratum by stratum, least fixpoints)."""
+    true: set[int] = set()
+    for component in task.derived_order:
+        changed = True
+        while changed:
+            changed = False
+            for index in component:
+                if index not in true and holds(task.derived_bodies[index], state, true):
+                    true.add(index)
+                    changed = len(component) > 1
+    return frozenset(true)
+
+
+def successor(task: GroundTask, action: GroundAction, state: GState) -> GState | None:
+    """The state after ``action``, or ``None`` if it is not applicable in ``state``
+    (its precondition fails, or two of its effects assign one fluent different values)."""
+    derived = derive(task, state)
+    if not holds(action.precondition, state, derived):
+        return None
+    adds: set[int] = set()
+    dels: set[int] = set()
+    assigned: dict[int, int] = {}
+    for effect in action.effects:
+        if not holds(effect.condition, state, derived):
+            continue
+        adds.update(effect.adds)
+        dels.update(effect.dels)
+        for fluent, expr in effect.assigns:
+            value = state.values[expr.fluent] if isinstance(expr, GCopy) else expr
+            if assigned.get(fluent, value) != value:
+                return None
+            assigned[fluent] = value
+    values = state.values
+    if assigned:
+        values = tuple(assigned.get(i, v) for i, v in enumerate(values))
+    return GState(frozenset((state.atoms - dels) | adds), values)
+
+
+def goal_holds(task: GroundTask, state: GState) -> bool:
+    return holds(task.goal, state, derive(task, state))
