@@ -21,3 +21,15 @@ nodes:
     # one continues in a new file (run_1.mcap, ...).
     restart: {policy: on-failure, max_restarts: 3, backoff: 1.0, backoff_max: 10.0}
     required: true
+
+  # The scene: loads the scene files, publishes /robot_description, /tf_static, /tf,
+  # the scene graph and its markers, and serves reparents (grasps and releases).
+  - name: scene
+    package: tmkit_scene
+    executable: scene_node
+    param_files: [../scene_node.yaml]
+    ready:
+      services: [/scene/get_scene, /scene/apply_reparent]
+      timeout: 60.0
+    restart: {policy: on-failure, max_restarts: 3, backoff: 1.0, backoff_max: 10.0}
+    required: true
