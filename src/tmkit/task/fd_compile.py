@@ -1,0 +1,594 @@
+"""Compiling a problem and its constraints into PDDL that Fast Downward accepts.
+
+Fast Downward reads STRIPS/ADL with derived predicates but neither object fluents nor
+``either`` types, and it knows no constraints or horizons. This module rewrites the
+model (then :mod:`tmkit.task.writer` prints it):
+
+* **Object fluents** become predicates with the value as a last argument; an undefined
+  fluent has the value ``tmkit-undefined``, so every fluent always has exactly one value
+  atom. ``(= (f a) b)`` becomes ``(f a b)``, a function term elsewhere becomes an
+  existential variable, and ``(assign (f a) v)`` deletes the old value atom and adds the
+  new one. The old value is known from the precondition (``(= (f a) ?l)``) or, through
+  the task's invariants, known to be undefined; otherwise a conditional effect deletes
+  whichever value atom holds.
+* **either** types become ``object`` with a guard on static type predicates
+  (``tmkit-is-TYPE``).
+* **Forbidden operators in partial states**: the action excludes the forbidden
+  arguments (a static ``tmkit-forbidden-ACTION`` predicate), and a copy of it for each
+  forbidden argument tuple (``ACTION-tmkit-forbidden-K``) requires the negation of every
+  partial state forbidden there. This needs no axioms, so optimal configurations such as
+  ``astar(lmcut())`` accept it; when the negations would split into more than
+  ``MAX_SPLIT_COPIES`` copies, a derived predicate ``tmkit-forbid-ACTION`` says instead
+  where the action is forbidden.
+* **Forbidden plans** become a trajectory-avoidance automaton: 0-ary fluents
+  ``tmkit-plan-J-I`` ("the actions so far are the first I of plan J"), advanced or
+  cleared by conditional effects of every action; the goal requires that the automaton
+  has not reached the end of the forbidden plan.
+* **State formulas**: "always φ" is a derived ``tmkit-violated-N`` (¬φ) that every action
+  and the goal exclude; "final" joins the goal; "sometime" sets ``tmkit-seen-N`` by a
+  conditional effect where φ holds before an action, and the goal asks for it or φ.
+* **A horizon** ``H`` (plans of at most ``H`` actions) is a counter: objects
+  ``tmkit-c0 .. tmkit-cH`` of type ``tmkit-count``, static ``tmkit-next``, and two extra
+  parameters on every action that advance ``tmkit-count-at`` (no conditional effects,
+  so it works with every search configuration).
+
+Extra parameters come last; :meth:`CompiledTask.operator` maps Fast Downward's plan
+lines back to the original actions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from tmkit.task.constraints import (
+    AtomLiteral,
+    Constraint,
+    ForbidOperator,
+    ForbidPlan,
+    Literal,
+    Occurrence,
+    StateFormula,
+)
+from tmkit.task.errors import PlannerError
+from tmkit.task.ground_model import GTRUE, GroundTask
+from tmkit.task.ground_model import UNDEFINED as GROUND_UNDEFINED
+from tmkit.task.invariants import Invariants, _Facts
+from tmkit.task.model import (
+    ROOT_TYPE,
+    TRUE,
+    Action,
+    Add,
+    And,
+    Assign,
+    Atom,
+    Delete,
+    DerivedRule,
+    Domain,
+    Effect,
+    Eq,
+    Exists,
+    Forall,
+    ForallEffect,
+    Formula,
+    FTerm,
+    Imply,
+    Not,
+    Obj,
+    Or,
+    Param,
+    Predicate,
+    Problem,
+    Term,
+    TypeHierarchy,
+    Var,
+    When,
+)
+from tmkit.task.writer import domain_text, problem_text
+
+UNDEFINED = "tmkit-undefined"
+#: Largest disjunctive normal form (action copies) a forbidden instance may split into.
+MAX_SPLIT_COPIES = 1024
+FALSE_FORMULA = Or(())
+COUNT_TYPE = "tmkit-count"
+REQUIREMENTS = (
+    ":typing",
+    ":negative-preconditions",
+    ":disjunctive-preconditions",
+    ":equality",
+    ":existential-preconditions",
+    ":universal-preconditions",
+    ":conditional-effects",
+    ":derived-predicates",
+)
+
+
+@dataclass(frozen=True)
+class CompiledTask:
+    domain: str
+    problem: str
+    extra_parameters: dict[str, int] = field(default_factory=dict)
+    original_names: dict[str, str] = field(default_factory=dict)
+
+    def operator(self, name: str, args: Sequence[str]) -> tuple[str, ...]:
+        """A compiled action of a plan as the original action: its name and arguments
+        (copies renamed back, extra parameters dropped)."""
+        extra = self.extra_parameters.get(name, 0)
+        kept = tuple(args[: len(args) - extra] if extra else args)
+        return (self.original_names.get(name, name), *kept)
+
+
+class _Compiler:
+    def __init__(self, problem: Problem, undefined_before: frozenset[tuple[str, str]]) -> None:
+        self.problem = problem
+        self.undefined_before = undefined_before
+        self.domain = problem.domain
+        self.functions = problem.domain.functions
+        self.fresh_count = 0
+        self.type_guards: set[str] = set()
+        for name, types in problem.objects.items():
+            if len(types) > 1:
+                raise PlannerError(
+                    f"fast-downward: object '{name}' has several types "
+                    "(either); that cannot be expressed for Fast Downward"
+                )
+
+    def fresh(self, stem: str) -> str:
+        self.fresh_count += 1
+        return f"?tmkit-{stem}{self.fresh_count}"
+
+    # --- types ----------------------------------------------------------------------------
+    def params(self, params: Sequence[Param]) -> tuple[tuple[Param, ...], list[Formula]]:
+        """Parameters with ``either`` replaced by ``object``, and the guards that restore it."""
+        out: list[Param] = []
+        guards: list[Formula] = []
+        for p in params:
+            if len(p.types) > 1:
+                out.append(Param(p.name, (ROOT_TYPE,)))
+                guards.append(Or(tuple(self.is_type(t, Var(p.name)) for t in p.types)))
+            else:
+                out.append(p)
+        return tuple(out), guards
+
+    def is_type(self, type_name: str, term: Term) -> Formula:
+        self.type_guards.add(type_name)
+        return Atom(f"tmkit-is-{type_name}", (term,))
+
+    # --- formulas -------------------------------------------------------------------------
+    def term(self, term: Term, conditions: list[Formula], variables: list[Param]) -> Term:
+        """A plain term for ``term``: function terms get an existential variable bound by
+        an atom added to ``conditions``."""
+        if not isinstance(term, FTerm):
+            return term
+        args = tuple(self.term(a, conditions, variables) for a in term.args)
+        name = self.fresh("v")
+        variables.append(Param(name, (ROOT_TYPE,)))
+        conditions.append(Atom(term.function, (*args, Var(name))))
+        return Var(name)
+
+    def formula(self, formula: Formula) -> Formula:
+        if isinstance(formula, Atom):
+            conditions: list[Formula] = []
+            variables: list[Param] = []
+            args = tuple(self.term(a, conditions, variables) for a in formula.args)
+            return _exists(variables, And((*conditions, Atom(formula.predicate, args))))
+        if isinstance(formula, Eq):
+            return self.equal(formula)
+        if isinstance(formula, Not):
+            return Not(self.formula(formula.arg))
+        if isinstance(formula, And):
+            return And(tuple(self.formula(a) for a in formula.args))
+        if isinstance(formula, Or):
+            return Or(tuple(self.formula(a) for a in formula.args))
+        if isinstance(formula, Imply):
+            return Imply(self.formula(formula.condition), self.formula(formula.consequence))
+        if isinstance(formula, Exists):
+            params, guards = self.params(formula.params)
+            return Exists(params, And((*guards, self.formula(formula.body))))
+        if isinstance(formula, Forall):
+            params, guards = self.params(formula.params)
+            body = self.formula(formula.body)
+            return Forall(params, Imply(And(tuple(guards)), body) if guards else body)
+        return formula
+
+    def equal(self, formula: Eq) -> Formula:
+        left, right = formula.left, formula.right
+        if isinstance(right, FTerm) and not isinstance(left, FTerm):
+            left, right = right, left
+        if not isinstance(left, FTerm):
+            return formula
+        conditions: list[Formula] = []
+        variables: list[Param] = []
+        args = tuple(self.term(a, conditions, variables) for a in left.args)
+        if isinstance(right, FTerm):
+            value = self.term(right, conditions, variables)
+            conditions.append(Atom(left.function, (*args, value)))
+            conditions.append(Not(Eq(value, Obj(UNDEFINED))))
+        else:
+            conditions.append(Atom(left.function, (*args, right)))
+        return _exists(variables, And(tuple(conditions)))
+
+    # --- actions ----------------------------------------------------------------------------
+    def action(self, action: Action) -> tuple[tuple[Param, ...], list[Formula], list[Effect]]:
+        params, guards = self.params(action.params)
+        pre = [*guards, self.formula(action.precondition)]
+        known = _known_values(action.precondition)
+        extra_params: list[Param] = []
+        effects: list[Effect] = []
+        for effect in action.effects:
+            if isinstance(effect, Assign) and all(
+                isinstance(a, (Var, Obj)) for a in effect.target.args
+            ):
+                key = (effect.target.function, effect.target.args)
+                old = known.get(key)
+                if old is None and (action.name, effect.target.function) in self.undefined_before:
+                    old = Obj(UNDEFINED)
+                if old is None:  # unknown old value: delete whichever value atom holds
+                    variable = self.fresh("old")
+                    atom = Atom(effect.target.function, (*effect.target.args, Var(variable)))
+                    effects.append(
+                        ForallEffect(
+                            (Param(variable, (ROOT_TYPE,)),), (When(atom, (Delete(atom),)),)
+                        )
+                    )
+                else:
+                    effects.append(Delete(Atom(effect.target.function, (*effect.target.args, old))))
+                value: Term
+                if effect.value is None:
+                    value = Obj(UNDEFINED)
+                elif isinstance(effect.value, FTerm):
+                    conditions: list[Formula] = []
+                    variables: list[Param] = []
+                    value = self.term(effect.value, conditions, variables)
+                    extra_params.extend(Param(v.name, v.types) for v in variables)
+                    pre.extend(conditions)
+                else:
+                    value = effect.value
+                effects.append(Add(Atom(effect.target.function, (*effect.target.args, value))))
+            else:
+                effects.extend(self.effect(effect))
+        return params + tuple(extra_params), pre, effects
+
+    def effect(self, effect: Effect) -> list[Effect]:
+        """A general effect (conditional, quantified); assignments use conditional effects."""
+        if isinstance(effect, (Add, Delete)):
+            return [effect]
+        if isinstance(effect, When):
+            inner = [e for sub in effect.effects for e in self.effect(sub)]
+            return [When(self.formula(effect.condition), tuple(inner))]
+        if isinstance(effect, ForallEffect):
+            params, guards = self.params(effect.params)
+            body: tuple[Effect, ...] = tuple(e for sub in effect.effects for e in self.effect(sub))
+            if guards:
+                body = (When(And(tuple(guards)), body),)
+            return [ForallEffect(params, body)]
+        if isinstance(effect, Assign):
+            conditions: list[Formula] = []
+            variables: list[Param] = []
+            args = tuple(self.term(a, conditions, variables) for a in effect.target.args)
+            old = self.fresh("old")
+            delete = ForallEffect(
+                (Param(old, (ROOT_TYPE,)),),
+                (
+                    When(
+                        And((*conditions, Atom(effect.target.function, (*args, Var(old))))),
+                        (Delete(Atom(effect.target.function, (*args, Var(old)))),),
+                    ),
+                ),
+            )
+            if effect.value is None:
+                add: Effect = When(
+                    And(tuple(conditions)),
+                    (Add(Atom(effect.target.function, (*args, Obj(UNDEFINED)))),),
+                )
+            else:
+                value_conditions = list(conditions)
+                value_variables: list[Param] = []
+                value = self.term(effect.value, value_conditions, value_variables)
+                add = (
+                    ForallEffect(
+                        tuple(value_variables),
+                        (
+                            When(
+                                And(tuple(value_conditions)),
+                                (Add(Atom(effect.target.function, (*args, value))),),
+                            ),
+                        ),
+                    )
+                    if value_variables
+                    else When(
+                        And(tuple(value_conditions)),
+                        (Add(Atom(effect.target.function, (*args, value))),),
+                    )
+                )
+            parts: list[Effect] = [delete, add]
+            return [ForallEffect(tuple(variables), tuple(parts))] if variables else parts
+        raise TypeError(f"not an effect: {effect!r}")
+
+
+def _exists(variables: list[Param], body: Formula) -> Formula:
+    if isinstance(body, And) and len(body.args) == 1:
+        body = body.args[0]
+    return Exists(tuple(variables), body) if variables else body
+
+
+def _known_values(precondition: Formula) -> dict[tuple[str, tuple[Term, ...]], Term]:
+    """``(= (f args) X)`` conjuncts of a precondition: the value an action reads."""
+    parts = precondition.args if isinstance(precondition, And) else (precondition,)
+    known: dict[tuple[str, tuple[Term, ...]], Term] = {}
+    for part in parts:
+        if isinstance(part, Eq):
+            left, right = part.left, part.right
+            if isinstance(right, FTerm):
+                left, right = right, left
+            if (
+                isinstance(left, FTerm)
+                and isinstance(right, (Var, Obj))
+                and all(isinstance(a, (Var, Obj)) for a in left.args)
+            ):
+                known[(left.function, left.args)] = right
+    return known
+
+
+def _literal_formula(literal: Literal) -> Formula:
+    if isinstance(literal, AtomLiteral):
+        atom = Atom(literal.atom[0], tuple(Obj(a) for a in literal.atom[1:]))
+        return atom if literal.value else Not(atom)
+    value = UNDEFINED if literal.value is None else literal.value
+    atom = Atom(literal.fluent[0], (*(Obj(a) for a in literal.fluent[1:]), Obj(value)))
+    return atom if literal.equal else Not(atom)
+
+
+def undefined_before_assignments(
+    task: GroundTask, invariants: Invariants
+) -> frozenset[tuple[str, str]]:
+    """``(action, function)`` pairs where every ground instance of the action assigns the
+    function's fluent while it is certainly undefined (by the precondition and the binary
+    invariants: a held block has no position). Their compilation needs no conditional
+    effect to delete the old value."""
+    facts = {fact: k for k, fact in enumerate(invariants.facts)}
+    implied: dict[int, set[int]] = {}
+    for l1, l2 in invariants.clauses:  # (l1 ∨ l2): ¬l1 gives l2 and ¬l2 gives l1
+        implied.setdefault(l1 ^ 1, set()).add(l2)
+        implied.setdefault(l2 ^ 1, set()).add(l1)
+    verdict: dict[tuple[str, str], bool] = {}
+    literal_facts = _Facts(task)
+    for action in task.actions:
+        known = set(literal_facts.literals(action.precondition))
+        for p in list(known):
+            known |= implied.get(p, set())
+        for effect in action.effects:
+            for f, _ in effect.assigns:
+                key = (action.name, task.fluents[f][0])
+                fact = facts.get(("f", f, GROUND_UNDEFINED))
+                certain = fact is not None and 2 * fact in known and effect.condition == GTRUE
+                verdict[key] = verdict.get(key, True) and certain
+    return frozenset(k for k, v in verdict.items() if v)
+
+
+def compile_task(
+    problem: Problem,
+    constraints: Sequence[Constraint],
+    bound: int | None = None,
+    undefined_before: frozenset[tuple[str, str]] = frozenset(),
+) -> CompiledTask:
+    """Domain and problem text for Fast Downward honouring ``constraints`` (and plans of at
+    most ``bound`` actions, if given). ``undefined_before`` comes from
+    :func:`undefined_before_assignments`."""
+    c = _Compiler(problem, undefined_before)
+    domain = problem.domain
+    predicates: dict[str, Predicate] = {}
+    for predicate in domain.predicates.values():
+        params, _ = c.params(predicate.params)
+        predicates[predicate.name] = Predicate(predicate.name, params)
+    for function in domain.functions.values():
+        params, _ = c.params(function.params)
+        predicates[function.name] = Predicate(
+            function.name, (*params, Param("?value", (ROOT_TYPE,)))
+        )
+    derived: list[DerivedRule] = []
+    for rule in domain.derived:
+        params, guards = c.params(rule.params)
+        derived.append(DerivedRule(rule.predicate, params, And((*guards, c.formula(rule.body)))))
+
+    goal_parts: list[Formula] = [c.formula(problem.goal)]
+    every_pre: list[Formula] = []
+    every_effect: list[Effect] = []
+    init_extra: list[tuple[str, ...]] = []
+    forbids: dict[str, list[tuple[tuple[str, ...], tuple[Formula, ...]]]] = {}
+    plan_automata: list[tuple[int, tuple[tuple[str, ...], ...]]] = []
+    for index, constraint in enumerate(constraints):
+        if isinstance(constraint, ForbidOperator):
+            action = domain.action(constraint.operator.key[0])
+            if action is None:
+                continue
+            state = tuple(_literal_formula(lit) for lit in constraint.state)
+            forbids.setdefault(action.name, []).append((constraint.operator.key[1:], state))
+        elif isinstance(constraint, ForbidPlan):
+            plan_automata.append((index, tuple(op.key for op in constraint.operators)))
+        elif isinstance(constraint, StateFormula):
+            phi = c.formula(constraint.formula)
+            if constraint.when in (Occurrence.ALWAYS, Occurrence.NEVER):
+                name = f"tmkit-violated-{index}"
+                body = Not(phi) if constraint.when is Occurrence.ALWAYS else phi
+                predicates[name] = Predicate(name, ())
+                derived.append(DerivedRule(name, (), body))
+                every_pre.append(Not(Atom(name, ())))
+                goal_parts.append(Not(Atom(name, ())))
+            elif constraint.when is Occurrence.FINAL:
+                goal_parts.append(phi)
+            else:
+                name = f"tmkit-seen-{index}"
+                predicates[name] = Predicate(name, ())
+                every_effect.append(When(phi, (Add(Atom(name, ())),)))
+                goal_parts.append(Or((Atom(name, ()), phi)))
+
+    # Forbidden operators: split off each forbidden instance as a copy of its action that
+    # requires the negation of every partial state forbidden for it (no axioms, so every
+    # search configuration can use it), unless that blows up in disjunctive normal form;
+    # then a derived predicate per action says where it is forbidden.
+    split: dict[str, dict[tuple[str, ...], list[tuple[Formula, ...]]]] = {}
+    axiomatic: dict[str, list[Formula]] = {}
+    for action_name, cases in forbids.items():
+        by_args: dict[tuple[str, ...], list[tuple[Formula, ...]]] = {}
+        for args, state in cases:
+            by_args.setdefault(args, []).append(state)
+        size = max((_dnf_size(states) for states in by_args.values()), default=1)
+        if size <= MAX_SPLIT_COPIES:
+            split[action_name] = by_args
+            name = f"tmkit-forbidden-{action_name}"
+            action = domain.action(action_name)
+            if action is not None:
+                params, _ = c.params(action.params)
+                predicates[name] = Predicate(name, params)
+                init_extra.extend((name, *args) for args in by_args)
+        else:
+            axiomatic[action_name] = [
+                And((*_match(domain.action(action_name), args), *state)) for args, state in cases
+            ]
+    for action_name, disjuncts in axiomatic.items():
+        action = domain.action(action_name)
+        if action is None:
+            continue
+        params, _ = c.params(action.params)
+        name = f"tmkit-forbid-{action_name}"
+        predicates[name] = Predicate(name, params)
+        derived.append(DerivedRule(name, params, Or(tuple(disjuncts))))
+
+    for j, keys in plan_automata:
+        for i in range(len(keys) + 1):
+            predicates[f"tmkit-plan-{j}-{i}"] = Predicate(f"tmkit-plan-{j}-{i}", ())
+        init_extra.append((f"tmkit-plan-{j}-0",))
+        goal_parts.append(Not(Atom(f"tmkit-plan-{j}-{len(keys)}", ())))
+
+    objects = dict(problem.objects)
+    objects[UNDEFINED] = (ROOT_TYPE,)
+    types = dict(domain.types.parents)
+    if bound is not None:
+        types[COUNT_TYPE] = ROOT_TYPE
+        predicates["tmkit-count-at"] = Predicate("tmkit-count-at", (Param("?c", (COUNT_TYPE,)),))
+        predicates["tmkit-next"] = Predicate(
+            "tmkit-next", (Param("?c", (COUNT_TYPE,)), Param("?d", (COUNT_TYPE,)))
+        )
+        for i in range(bound + 1):
+            objects[f"tmkit-c{i}"] = (COUNT_TYPE,)
+        init_extra.append(("tmkit-count-at", "tmkit-c0"))
+        init_extra.extend(("tmkit-next", f"tmkit-c{i}", f"tmkit-c{i + 1}") for i in range(bound))
+
+    actions: list[Action] = []
+    extra_parameters: dict[str, int] = {}
+    original_names: dict[str, str] = {}
+    for action in domain.actions:
+        params, pre, effects = c.action(action)
+        pre.extend(every_pre)
+        effects.extend(every_effect)
+        own = tuple(Var(p.name) for p in action.params)
+        if action.name in axiomatic:
+            pre.append(Not(Atom(f"tmkit-forbid-{action.name}", own)))
+        for j, keys in plan_automata:
+            effects.extend(_automaton_effects(j, keys, action))
+        if bound is not None:
+            params = (
+                *params,
+                Param("?tmkit-count", (COUNT_TYPE,)),
+                Param("?tmkit-count-next", (COUNT_TYPE,)),
+            )
+            pre += [
+                Atom("tmkit-count-at", (Var("?tmkit-count"),)),
+                Atom("tmkit-next", (Var("?tmkit-count"), Var("?tmkit-count-next"))),
+            ]
+            effects += [
+                Delete(Atom("tmkit-count-at", (Var("?tmkit-count"),))),
+                Add(Atom("tmkit-count-at", (Var("?tmkit-count-next"),))),
+            ]
+        variants: list[tuple[str, list[Formula]]] = [(action.name, list(pre))]
+        if action.name in split:
+            variants[0][1].append(Not(Atom(f"tmkit-forbidden-{action.name}", own)))
+            for k, (args, states) in enumerate(split[action.name].items()):
+                allowed = [*pre, *_match(action, args)]
+                allowed += [Not(And(state)) if state else FALSE_FORMULA for state in states]
+                variants.append((f"{action.name}-tmkit-forbidden-{k}", allowed))
+        for name, conditions in variants:
+            extra_parameters[name] = len(params) - len(action.params)
+            original_names[name] = action.name
+            actions.append(
+                Action(name, params, And(tuple(conditions)) if conditions else TRUE, tuple(effects))
+            )
+
+    for type_name in sorted(c.type_guards):
+        predicates[f"tmkit-is-{type_name}"] = Predicate(
+            f"tmkit-is-{type_name}", (Param("?x", (ROOT_TYPE,)),)
+        )
+        init_extra.extend((f"tmkit-is-{type_name}", o) for o in problem.objects_of((type_name,)))
+
+    init = set(problem.init_atoms) | set(init_extra)
+    for function in domain.functions.values():
+        for key in _fluent_keys(problem, function.name):
+            value = problem.init_values.get(key, UNDEFINED)
+            init.add((*key, value))
+    # Every object becomes a constant: the compiled domain names objects (in forbidden
+    # operators and states), which PDDL allows only for constants.
+    constants = dict(objects)
+    new_domain = Domain(
+        name=domain.name,
+        requirements=REQUIREMENTS,
+        types=TypeHierarchy(types),
+        constants=constants,
+        predicates=predicates,
+        functions={},
+        actions=tuple(actions),
+        derived=tuple(derived),
+    )
+    new_problem = Problem(
+        name=problem.name,
+        domain=new_domain,
+        objects=objects,
+        init_atoms=frozenset(init),
+        init_values={},
+        goal=And(tuple(goal_parts)),
+    )
+    return CompiledTask(
+        domain_text(new_domain), problem_text(new_problem), extra_parameters, original_names
+    )
+
+
+def _match(action: Action | None, args: Sequence[str]) -> list[Formula]:
+    if action is None:
+        return []
+    return [Eq(Var(p.name), Obj(a)) for p, a in zip(action.params, args, strict=True)]
+
+
+def _dnf_size(states: Sequence[tuple[Formula, ...]]) -> int:
+    size = 1
+    for state in states:
+        size *= max(1, len(state))
+    return size
+
+
+def _fluent_keys(problem: Problem, function: str) -> list[tuple[str, ...]]:
+    from itertools import product
+
+    params = problem.domain.functions[function].params
+    return [(function, *combo) for combo in product(*(problem.objects_of(p.types) for p in params))]
+
+
+def _automaton_effects(j: int, keys: tuple[tuple[str, ...], ...], action: Action) -> list[Effect]:
+    effects: list[Effect] = []
+    for i in range(len(keys) + 1):
+        at = Atom(f"tmkit-plan-{j}-{i}", ())
+        if i < len(keys) and keys[i][0] == action.name:
+            match: Formula = And(
+                tuple(
+                    Eq(Var(p.name), Obj(a)) for p, a in zip(action.params, keys[i][1:], strict=True)
+                )
+            )
+            effects.append(
+                When(And((at, match)), (Delete(at), Add(Atom(f"tmkit-plan-{j}-{i + 1}", ()))))
+            )
+            effects.append(When(And((at, Not(match))), (Delete(at),)))
+        else:
+            effects.append(When(at, (Delete(at),)))
+    return effects
+
+
+__all__ = ["UNDEFINED", "CompiledTask", "compile_task"]
