@@ -20,3 +20,8 @@ class MotionPlanningError(MotionError):
 
     def __reduce__(self) -> tuple[object, ...]:
         return (type(self), (self.message,), {"colliding_frames": self.colliding_frames})
+
+
+class MotionCancelledError(MotionError):
+    """The planning request was cancelled through its :class:`~tmkit.motion.cancel.CancelToken`
+    (not a planning failure: the loop should stop, not add a constraint)."""

@@ -1,0 +1,100 @@
+"""The planners, by name.
+
+Two kinds, said plainly because they behave differently:
+
+* **OMPL's C++ planners**, from the ``ompl`` wheel's bindings (``ompl.geometric``):
+  RRTConnect (the default), RRT, RRTstar, PRM, PRMstar, KPIECE1, BKPIECE1, LBKPIECE1,
+  BITstar, FMT, BFMT, InformedRRTstar, SORRTstar, AORRTC.
+* **Ours**, written in Python as subclasses of OMPL's ``ompl.base.Planner`` (its state
+  space, samplers, ``SpaceInformation.checkMotion``/``distance``, the termination
+  condition, ``PathGeometric``): BiTRRT, LazyPRM, EST, SBL. The wheel's libompl has
+  these too, but its bindings do not expose them (and it ships no headers to bind them).
+  They follow the published algorithms; see each module's docstring for the paper.
+
+Optimizing planners (RRTstar, PRMstar, BITstar, InformedRRTstar, SORRTstar, AORRTC) stop
+at their first solution unless the settings ask to optimize; AORRTC ignores that and
+uses the whole time. PRM and PRMstar grow their roadmap in a second thread inside OMPL,
+so their paths are not reproducible from the seed; every other planner's are.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from tmkit.motion.errors import MotionError
+
+DEFAULT_PLANNER = "RRTConnect"
+
+OMPL_PLANNERS: tuple[str, ...] = (
+    "RRTConnect",
+    "RRT",
+    "RRTstar",
+    "PRM",
+    "PRMstar",
+    "KPIECE1",
+    "BKPIECE1",
+    "LBKPIECE1",
+    "BITstar",
+    "FMT",
+    "BFMT",
+    "InformedRRTstar",
+    "SORRTstar",
+    "AORRTC",
+)
+OUR_PLANNERS: tuple[str, ...] = ("BiTRRT", "LazyPRM", "EST", "SBL")
+PLANNER_NAMES: tuple[str, ...] = OMPL_PLANNERS + OUR_PLANNERS
+
+#: Planners whose ``setRange`` sets the longest extension (rad).
+_RANGED = frozenset(
+    {
+        "RRTConnect",
+        "RRT",
+        "RRTstar",
+        "KPIECE1",
+        "BKPIECE1",
+        "LBKPIECE1",
+        "InformedRRTstar",
+        "SORRTstar",
+        "AORRTC",
+    }
+)
+#: Planners that grow threads inside OMPL (not reproducible from the seed).
+THREADED = frozenset({"PRM", "PRMstar"})
+
+
+def check_planner_name(name: str) -> str:
+    """``name`` if it names a planner; else a :class:`MotionError` listing the names."""
+    if name not in PLANNER_NAMES:
+        raise MotionError(
+            f"unknown motion planner '{name}'",
+            expected="one of: " + ", ".join(PLANNER_NAMES),  # all of them, default first
+        )
+    return name
+
+
+def make_planner(name: str, si: Any, planner_range: float | None = None) -> Any:
+    """A new planner ``name`` on space information ``si``. ``planner_range`` (rad, the
+    longest straight extension of tree planners) is OMPL's default when ``None``."""
+    check_planner_name(name)
+    if name in OUR_PLANNERS:
+        if name == "BiTRRT":
+            from tmkit.motion.planners.bitrrt import BiTRRT
+
+            return BiTRRT(si, planner_range)
+        if name == "LazyPRM":
+            from tmkit.motion.planners.lazyprm import LazyPRM
+
+            return LazyPRM(si, planner_range)
+        if name == "EST":
+            from tmkit.motion.planners.est import EST
+
+            return EST(si, planner_range)
+        from tmkit.motion.planners.sbl import SBL
+
+        return SBL(si, planner_range)
+    from ompl import geometric as og
+
+    planner = getattr(og, name)(si)
+    if planner_range is not None and name in _RANGED:
+        planner.setRange(planner_range)
+    return planner
