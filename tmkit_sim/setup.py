@@ -17,6 +17,8 @@ setup(
     description="The MuJoCo simulation node standing in for the Rethink Baxter.",
     license="BSD-3-Clause",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": [
+            "sim_node = tmkit_sim.node:main",
+        ],
     },
 )

@@ -68,12 +68,15 @@ class MeshCache:
 
     def get(self, mesh: Mesh, what: str) -> CachedMesh:
         """The converted file of ``mesh`` (``what`` names its geometry in errors)."""
-        source = self._source(mesh, what)
-        key = str(source)
+        data = mesh.data
+        if data is not None:  # loaded already (the source file need not exist here)
+            source, key = Path(mesh.path), f"data:{data.sha256}"
+        else:
+            source = self._source(mesh, what)
+            key = str(source)
         found = self._seen.get(key)
         if found is not None:
             return found
-        data = mesh.data
         sha256 = data.sha256 if data is not None else _file_digest(source, what)
         target = self.directory / f"{sha256}.stl"
         converted = False
