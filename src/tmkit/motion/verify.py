@@ -26,6 +26,7 @@ import numpy.typing as npt
 from tmkit.motion.models import ModelCache, SceneModels
 from tmkit.plan.model import MotionSegment, Reparent, TaskMotionPlan
 from tmkit.scene.config import Configuration
+from tmkit.scene.errors import SceneError
 from tmkit.scene.graph import SceneGraph
 
 FloatArray = npt.NDArray[np.float64]
@@ -45,7 +46,9 @@ class VerificationFailure:
     """The first failing point: ``segment`` index, ``waypoint`` (the piece from it to the
     next), ``fraction`` along the piece, ``time`` (s from the segment start; ``None`` if
     untimed), ``reason`` (``collision``, ``joint limits``, ``unknown variable``,
-    ``discontinuity``), a human-readable ``detail``, and the colliding frame pairs."""
+    ``discontinuity``, ``reparent``), a human-readable ``detail``, and the colliding
+    frame pairs. For a reparent that cannot be made, ``segment`` is the number of motion
+    segments before it."""
 
     segment: int
     waypoint: int
@@ -281,7 +284,18 @@ def verify_plan(
     for step in plan.steps:
         for item in step.segments:
             if isinstance(item, Reparent):
-                scene = scene.reparent(item.frame, item.new_parent, config)
+                try:
+                    scene = scene.reparent(item.frame, item.new_parent, config)
+                except SceneError as error:
+                    failure = VerificationFailure(
+                        count,
+                        0,
+                        0.0,
+                        None,
+                        "reparent",
+                        f"r {item.frame} {item.new_parent}: " + error.message,
+                    )
+                    return VerificationReport(count, checks, largest, failure)
                 continue
             columns = scene.variables.indices([n for n in item.variables if n in scene.variables])
             if len(columns) == len(item.variables):

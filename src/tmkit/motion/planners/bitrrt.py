@@ -11,12 +11,14 @@ from it by at most the range ``δ`` to ``q_new``, and keeps ``q_new`` when
 
 1. *minimal expansion control* (T-RRT): a *refinement* step (``|q_rand − q_near| < δ``)
    is refused while refinement nodes make more than ``ρ`` of the tree;
-2. the motion ``q_near → q_new`` is valid (``SpaceInformation.checkMotion``);
-3. the *transition test* on the state cost ``c`` passes: refused above ``c_max``; always
+2. the *transition test* on the state cost ``c`` passes: refused above ``c_max``; always
    passed downhill or level; uphill passed with probability
    ``exp(−(c_new − c_near) / d / (K·T))`` (``d`` the step length, ``K`` the mean cost of
-   the roots, ``T`` the tree's temperature). A pass uphill cools the tree (``T ← T/α``);
-   after ``n_fail_max`` refusals in a row it heats up (``T ← T·α``).
+   the roots, or 1 when that is 0; ``T`` the tree's temperature). A pass uphill cools
+   the tree (``T ← T/α``); after ``n_fail_max`` refusals in a row it heats up
+   (``T ← T·α``);
+3. the motion ``q_near → q_new`` is valid (``SpaceInformation.checkMotion``; the cheap
+   cost test goes first).
 
 Each new node then tries to connect the other tree: its nearest node there extends
 towards it step by step, each step passing the validity and transition tests, until it
@@ -129,8 +131,8 @@ class BiTRRT(PythonPlanner):
             return self.status("INVALID_START")
         if not goals:
             return self.status("INVALID_GOAL")
-        roots = [self.cost(q) for q in starts + goals]
-        self.normalization = max(abs(float(np.mean(roots))), 1e-9)
+        roots = float(np.mean([self.cost(q) for q in starts + goals]))
+        self.normalization = roots if roots > 1e-9 else 1.0  # K: the roots' mean cost
         trees = (_Tree(self, starts), _Tree(self, goals))
         growing = 0
         while not ptc.eval():
@@ -161,11 +163,10 @@ class BiTRRT(PythonPlanner):
         new, step = self._steer(tree, near, target)
         if step <= 0.0:
             return None
-        new_state = self.state(new)
-        if not self.si.checkMotion(tree.store.states[near], new_state):
-            return None
-        c_new = self.cost(new)
+        c_new = self.cost(new)  # the cheap test first
         if not self.transition(tree, tree.cost[near], c_new, step):
+            return None
+        if not self.si.checkMotion(tree.store.states[near], self.state(new)):
             return None
         return tree.add(new, near, c_new, frontier=not refinement)
 
@@ -177,10 +178,10 @@ class BiTRRT(PythonPlanner):
             new, step = self._steer(tree, current, target)
             if step <= 0.0:
                 return current
-            if not self.si.checkMotion(tree.store.states[current], self.state(new)):
-                return None
             c_new = self.cost(new)
             if not self.transition(tree, tree.cost[current], c_new, step):
+                return None
+            if not self.si.checkMotion(tree.store.states[current], self.state(new)):
                 return None
             current = tree.add(new, current, c_new, frontier=True)
             if step < self.range:  # reached the target

@@ -59,6 +59,7 @@ class SBL(PythonPlanner):
         self.cells: tuple[dict[tuple[int, ...], list[int]], ...] = ({}, {})
         self.cell_of: list[tuple[int, ...]] = []
         self.levels: dict[tuple[int, int], int] = {}
+        self.transfers = 0  # branches handed to the other tree
         for tree, roots in ((0, starts), (1, goals)):
             for q in roots:
                 self._add(q, tree, -1)
@@ -169,6 +170,7 @@ class SBL(PythonPlanner):
             previous, node = node, (above if node != child else -1)
         for moved in self._subtree(mine):
             self._move(moved, 1 - tree)
+        self.transfers += 1
 
     def _subtree(self, root: int) -> IntArray:
         found, stack = [], [root]
