@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from tmkit.task import generators
 from tmkit.task.domain_parser import parse_domain, parse_domain_file
 from tmkit.task.errors import PddlError
-from tmkit.task.ground_model import GFALSE, UNDEFINED, GroundTask, GState, successor
+from tmkit.task.ground_model import GFALSE, UNDEFINED, GroundTask, GState, goal_holds, successor
 from tmkit.task.interpreter import Interpreter, LiftedState
 from tmkit.task.model import Problem
 from tmkit.task.pipeline import ground_problem, load_problem
@@ -110,6 +110,8 @@ def test_ground_task_agrees_with_the_lifted_semantics_on_random_walks(name: str,
     lifted_state = interp.initial_state()
     for _ in range(12):
         assert _same_state(task, ground_state, lifted_state)
+        # the folded goal (and the derived atoms in it) agree with the lifted goal
+        assert goal_holds(task, ground_state) == interp.goal_holds(lifted_state)
         ground_next = {}
         for action in task.actions:
             after = successor(task, action, ground_state)
@@ -127,6 +129,20 @@ def test_ground_task_agrees_with_the_lifted_semantics_on_random_walks(name: str,
         after = interp.apply(action, interp.bind(action, key[1:]) or {}, lifted_state)
         assert isinstance(after, LiftedState)
         lifted_state = after
+
+
+def test_values_copied_from_other_fluents_are_reached() -> None:
+    # unloading puts a package where the truck is: the truck reaches its places later
+    # than the unload action is first found, and the grounder must not miss them
+    domain = parse_domain_file(DOMAINS / "delivery/domain.pddl")
+    for seed in range(1, 9):
+        problem = parse_problem(generators.delivery(2, seed), "d.pddl", domain)
+        task, _ = ground_problem(problem)
+        assert task.goal != GFALSE
+        places = set(problem.objects_of(("place",)))
+        for key, domain_codes in zip(task.fluents, task.domains, strict=True):
+            if key[0] == "package-at":
+                assert places <= {task.objects[c] for c in domain_codes if c >= 0}
 
 
 def test_grounding_reports_its_counts() -> None:

@@ -433,7 +433,7 @@ def compile_task(
         by_args: dict[tuple[str, ...], list[tuple[Formula, ...]]] = {}
         for args, state in cases:
             by_args.setdefault(args, []).append(state)
-        size = max((_dnf_size(states) for states in by_args.values()), default=1)
+        size = max((_allowed(states)[1] for states in by_args.values()), default=1)
         if size <= MAX_SPLIT_COPIES:
             split[action_name] = by_args
             name = f"tmkit-forbidden-{action_name}"
@@ -506,7 +506,7 @@ def compile_task(
             variants[0][1].append(Not(Atom(f"tmkit-forbidden-{action.name}", own)))
             for k, (args, states) in enumerate(split[action.name].items()):
                 allowed = [*pre, *_match(action, args)]
-                allowed += [Not(And(state)) if state else FALSE_FORMULA for state in states]
+                allowed.append(_allowed(states)[0])
                 variants.append((f"{action.name}-tmkit-forbidden-{k}", allowed))
         for name, conditions in variants:
             extra_parameters[name] = len(params) - len(action.params)
@@ -558,11 +558,23 @@ def _match(action: Action | None, args: Sequence[str]) -> list[Formula]:
     return [Eq(Var(p.name), Obj(a)) for p, a in zip(action.params, args, strict=True)]
 
 
-def _dnf_size(states: Sequence[tuple[Formula, ...]]) -> int:
-    size = 1
-    for state in states:
-        size *= max(1, len(state))
-    return size
+def _allowed(states: Sequence[tuple[Formula, ...]]) -> tuple[Formula, int]:
+    """Where an operator forbidden in ``states`` may still be taken, factored as
+    ``¬common ∨ ⋀ ¬rest`` (states of one operator share most literals), and the number
+    of action copies its disjunctive normal form makes."""
+    if any(not state for state in states):
+        return FALSE_FORMULA, 1  # forbidden in every state
+    common = [lit for lit in states[0] if all(lit in state for state in states[1:])]
+    rests = [tuple(lit for lit in state if lit not in common) for state in states]
+    if any(not rest for rest in rests):  # some state is just the common part
+        return Not(And(tuple(common))), len(common)
+    product = 1
+    for rest in rests:
+        product *= len(rest)
+    conjunction = And(tuple(Not(And(rest)) for rest in rests))
+    if not common:
+        return conjunction, product
+    return Or((Not(And(tuple(common))), conjunction)), len(common) + product
 
 
 def _fluent_keys(problem: Problem, function: str) -> list[tuple[str, ...]]:

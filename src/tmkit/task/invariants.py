@@ -58,6 +58,16 @@ class _Facts:
         return out
 
 
+def _bits(value: int) -> list[int]:
+    """The positions of the set bits of ``value``, lowest first."""
+    out = []
+    while value:
+        low = value & -value
+        out.append(low.bit_length() - 1)
+        value ^= low
+    return out
+
+
 def _related(task: GroundTask, facts: _Facts, literal_count: int) -> list[int]:
     """For each fact, the literals of the facts it may form a candidate clause with."""
     objects: list[frozenset[str]] = []
@@ -158,10 +168,7 @@ def binary_invariants(task: GroundTask, max_iterations: int = 100) -> Invariants
     # Rounds over the actions until nothing changes. An action needs another look only
     # when a clause set it reads (those of its negated precondition literals) lost
     # clauses since its last look: its violations can otherwise only have shrunk.
-    lowered = [
-        [lit for lit in range(literal_count) if (falsified >> lit) & 1]
-        for _, _, falsified, _ in actions
-    ]
+    lowered = [_bits(falsified) for _, _, falsified, _ in actions]
     changed_at = [0] * literal_count
     last_look = [-1] * len(actions)
     clock = 0

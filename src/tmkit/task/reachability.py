@@ -238,8 +238,9 @@ class _Analysis:
 
     # --- effects -----------------------------------------------------------------
     def apply(self, effects: Sequence[NormEffect], binding: Binding) -> bool:
-        """Relaxed effects of a reached binding; ``True`` if some effect still waits
-        for its condition (so the binding must be revisited)."""
+        """Relaxed effects of a reached binding; ``True`` if the binding must be revisited:
+        some effect still waits for its condition, or assigns a value read from a fluent
+        (whose reached values may still grow)."""
         waiting = False
         for effect in effects:
             combos = self._extensions(effect.params, binding) if effect.params else iter((binding,))
@@ -262,6 +263,8 @@ class _Analysis:
                     for value in values:
                         self.out.assigned.setdefault(key, set()).add(value)
                         self._reach_value(key, value)
+                    if isinstance(effect.value, FTerm):
+                        waiting = True
         return waiting
 
 
@@ -378,7 +381,9 @@ def reachable(task: NormalTask) -> Reached:
     for rule in task.rules:
         schemas.append((rule.params, rule.body, (), (rule.predicate,)))
     reads = [
-        _symbols(pre) | {s for e in effects for s in _symbols(e.condition)}
+        _symbols(pre)
+        | {s for e in effects for s in _symbols(e.condition)}
+        | {s for e in effects if e.value is not None for s in _term_symbols(e.value)}
         for _, pre, effects, _ in schemas
     ]
     found: list[dict[tuple[str, ...], Binding]] = [{} for _ in schemas]
