@@ -43,10 +43,13 @@ that answers every state then runs in deterministic lockstep with the simulation
 from __future__ import annotations
 
 import array
+import functools
+import math
 import os
 import sys
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -82,6 +85,22 @@ LATCHED = QoSProfile(
 STREAM = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 EVENTS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
 WARN_EVERY_S = 5.0
+
+Callback = TypeVar("Callback", bound=Callable[..., Any])
+
+
+def guarded(callback: Callback) -> Callback:
+    """A callback that logs an unexpected error instead of ending the node's executor."""
+
+    @functools.wraps(callback)
+    def run(self: SimNode, *args: Any) -> Any:
+        try:
+            return callback(self, *args)
+        except Exception as error:
+            self.get_logger().error(f"{callback.__name__} failed: {type(error).__name__}: {error}")
+            return args[-1] if len(args) == 2 else None  # a service's (empty) response
+
+    return run  # type: ignore[return-value]
 
 
 class SimNode(Node):
@@ -129,6 +148,7 @@ class SimNode(Node):
         self.create_timer(1.0 / s.status_rate, self.publish_status,
                           callback_group=MutuallyExclusiveCallbackGroup())  # fmt: skip
         self.scene_revision = 0
+        self._logged: dict[str, float] = {}
         self.runner.start()
         report = model.report
         self.get_logger().info(
@@ -151,25 +171,41 @@ class SimNode(Node):
         return values
 
     # ------------------------------------------------------------ inputs
+    @guarded
     def on_command(self, msg: JointState) -> None:
         try:
             outcome = self.runner.mailbox.put(msg.name, msg.position, msg.velocity)
         except CommandError as error:
-            self.get_logger().error(f"command refused: {error}", throttle_duration_sec=WARN_EVERY_S)
+            self.throttled("error", f"command refused: {error}")
             return
         if outcome.unknown:
-            self.get_logger().warning(
+            self.throttled(
+                "warning",
                 f"ignoring unknown joints in /joint_commands: {', '.join(outcome.unknown)} "
                 f"(known: {', '.join(self.runner.mailbox.decoder.names)})",
-                throttle_duration_sec=WARN_EVERY_S,
             )
         if outcome.out_of_limits:
-            self.get_logger().warning(
-                f"commanded beyond the joint limits (held at the limit): "
-                f"{', '.join(outcome.out_of_limits)}",
-                throttle_duration_sec=WARN_EVERY_S,
+            self.throttled(
+                "warning",
+                "commanded beyond the joint limits (held at the limit): "
+                + ", ".join(outcome.out_of_limits),
             )
 
+    def throttled(self, level: str, message: str) -> None:
+        """Log ``message`` at most once every WARN_EVERY_S seconds (per distinct text,
+        so one problem repeated at 1 kHz does not hide another)."""
+        now = time.monotonic()
+        if now - self._logged.get(message, -math.inf) < WARN_EVERY_S:
+            return
+        if len(self._logged) > 256:
+            self._logged.clear()
+        self._logged[message] = now
+        if level == "error":  # rclpy wants one severity per call site
+            self.get_logger().error(message)
+        else:
+            self.get_logger().warning(message)
+
+    @guarded
     def on_reparent(self, msg: ReparentEvent) -> None:
         if msg.frame not in self.sim.object_names:
             self.get_logger().info(
@@ -178,6 +214,7 @@ class SimNode(Node):
             return
         self.runner.request("reparent", (msg.frame, msg.new_parent or self.root))
 
+    @guarded
     def on_scene_graph(self, msg: SceneGraphMsg) -> None:
         if msg.revision <= self.scene_revision:
             return
@@ -192,6 +229,7 @@ class SimNode(Node):
             self.runner.request("parents", parents)
 
     # ------------------------------------------------------------ services
+    @guarded
     def on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         try:
             stamp = self.runner.request("reset").wait(10.0)
@@ -203,6 +241,7 @@ class SimNode(Node):
         response.message = f"reset to the start state (published time {stamp / 1e9:.3f} s)"
         return response
 
+    @guarded
     def on_step(
         self, request: StepSimulation.Request, response: StepSimulation.Response
     ) -> StepSimulation.Response:
@@ -219,6 +258,7 @@ class SimNode(Node):
         response.sim_time = time_msg(stamp)
         return response
 
+    @guarded
     def on_render(
         self, request: RenderImage.Request, response: RenderImage.Response
     ) -> RenderImage.Response:
@@ -236,6 +276,7 @@ class SimNode(Node):
         response.image = image_msg(image, stamp, request.camera or "overview")
         return response
 
+    @guarded
     def publish_status(self) -> None:
         stamp = self.runner.stamp_ns
         self.meter.add(time.monotonic(), stamp / 1e9)
