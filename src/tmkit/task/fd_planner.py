@@ -36,7 +36,8 @@ from pathlib import Path
 
 from tmkit.task.constraints import Constraint, ForbidPlan, Scope
 from tmkit.task.errors import PlannerError, TaskError
-from tmkit.task.fd_compile import compile_task, undefined_before_assignments
+from tmkit.task.fd_compile import compile_task
+from tmkit.task.fd_fluents import undefined_before_assignments
 from tmkit.task.ground_constraints import (
     GroundConstraint,
     TaskNames,

@@ -25,6 +25,7 @@ from tmkit.task.constraints import (
     StateFormula,
 )
 from tmkit.task.errors import ConstraintError, TaskError
+from tmkit.task.ground_formulas import g_and
 from tmkit.task.ground_model import (
     UNDEFINED,
     GAtom,
@@ -38,7 +39,7 @@ from tmkit.task.ground_model import (
     holds,
     successor,
 )
-from tmkit.task.grounding import g_and, ground_formula
+from tmkit.task.grounding import ground_formula
 from tmkit.task.plans import AbstractState, Operator, Plan, PlanStep
 
 

@@ -32,7 +32,10 @@ class Invariants:
     iterations: int
 
 
-class _Facts:
+class FactLiterals:
+    """The facts of a task (boolean fluents, then one per value of each object fluent)
+    and the literals of a precondition over them."""
+
     def __init__(self, task: GroundTask) -> None:
         self.count = len(task.atoms)
         self.facts: list[tuple[str, int] | tuple[str, int, int]] = [
@@ -68,7 +71,7 @@ def _bits(value: int) -> list[int]:
     return out
 
 
-def _related(task: GroundTask, facts: _Facts, literal_count: int) -> list[int]:
+def _related(task: GroundTask, facts: FactLiterals, literal_count: int) -> list[int]:
     """For each fact, the literals of the facts it may form a candidate clause with."""
     objects: list[frozenset[str]] = []
     for fact in facts.facts:
@@ -108,7 +111,7 @@ def _related(task: GroundTask, facts: _Facts, literal_count: int) -> list[int]:
 
 
 def binary_invariants(task: GroundTask, max_iterations: int = 100) -> Invariants:
-    facts = _Facts(task)
+    facts = FactLiterals(task)
     literal_count = 2 * facts.count
     full = (1 << literal_count) - 1
     true_init = 0
@@ -210,3 +213,8 @@ def binary_invariants(task: GroundTask, max_iterations: int = 100) -> Invariants
             kept.append((l1, l1 + low.bit_length()))
             bits ^= low
     return Invariants(tuple(kept), tuple(facts.facts), iterations)
+
+
+def fact_literals(task: GroundTask) -> FactLiterals:
+    """The fact numbering the invariants use (shared by the action order)."""
+    return FactLiterals(task)

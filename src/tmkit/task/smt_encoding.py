@@ -27,163 +27,19 @@ Two encodings:
 from __future__ import annotations
 
 from bisect import bisect_left
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 
+from tmkit.task.ground_formulas import derived_refs, state_refs
 from tmkit.task.ground_model import (
-    UNDEFINED,
-    GAnd,
-    GAtom,
-    GConst,
-    GCopy,
-    GDerived,
     GFormula,
-    GNot,
-    GOr,
-    GroundAction,
     GroundTask,
-    GSame,
-    GValue,
     ValueExpr,
 )
-from tmkit.task.grounding import g_or
+from tmkit.task.smt_text import Names, Renderer, View, action_effects, conj, disj, neg, state_view
 
 T = "@t@"  # the step of a template
 N = "@n@"  # the step after it
 ENCODINGS = ("sequential", "parallel")
-
-Names = Callable[[int], str]
-
-
-@dataclass(frozen=True)
-class View:
-    """How to name each fluent at one point of the encoding."""
-
-    atom: Names
-    fluent: Names
-    derived: Names
-
-
-def state_view(step: str) -> View:
-    return View(lambda i: f"p{i}_{step}", lambda i: f"f{i}_{step}", lambda k: f"d{k}_{step}")
-
-
-class Renderer:
-    """Ground formulas as SMT-LIB text over the bit-vector codes of one task."""
-
-    def __init__(self, task: GroundTask) -> None:
-        self.undefined_code = len(task.objects)
-        self.width = max(1, self.undefined_code.bit_length())
-        self.sort = f"(_ BitVec {self.width})"
-        self.domains = task.domains
-
-    def code(self, value: int) -> str:
-        code = self.undefined_code if value == UNDEFINED else value
-        return f"#b{code:0{self.width}b}"
-
-    def value(self, expr: ValueExpr, view: View) -> str:
-        return view.fluent(expr.fluent) if isinstance(expr, GCopy) else self.code(expr)
-
-    def formula(self, formula: GFormula, view: View) -> str:
-        if isinstance(formula, GAtom):
-            return view.atom(formula.index)
-        if isinstance(formula, GValue):
-            return f"(= {view.fluent(formula.fluent)} {self.code(formula.value)})"
-        if isinstance(formula, GSame):
-            same = f"(= {view.fluent(formula.left)} {view.fluent(formula.right)})"
-            if UNDEFINED in self.domains[formula.left]:
-                return f"(and {same} (not (= {view.fluent(formula.left)} {self.code(UNDEFINED)})))"
-            return same
-        if isinstance(formula, GDerived):
-            return view.derived(formula.index)
-        if isinstance(formula, GNot):
-            return f"(not {self.formula(formula.arg, view)})"
-        if isinstance(formula, GAnd):
-            return "(and " + " ".join(self.formula(a, view) for a in formula.args) + ")"
-        if isinstance(formula, GOr):
-            return "(or " + " ".join(self.formula(a, view) for a in formula.args) + ")"
-        if isinstance(formula, GConst):
-            return "true" if formula.value else "false"
-        raise TypeError(f"not a ground formula: {formula!r}")
-
-
-def conj(parts: Sequence[str]) -> str:
-    parts = [p for p in parts if p != "true"]
-    if "false" in parts:
-        return "false"
-    if not parts:
-        return "true"
-    return parts[0] if len(parts) == 1 else "(and " + " ".join(parts) + ")"
-
-
-def disj(parts: Sequence[str]) -> str:
-    parts = [p for p in parts if p != "false"]
-    if "true" in parts:
-        return "true"
-    if not parts:
-        return "false"
-    return parts[0] if len(parts) == 1 else "(or " + " ".join(parts) + ")"
-
-
-def neg(text: str) -> str:
-    if text == "true":
-        return "false"
-    if text == "false":
-        return "true"
-    return f"(not {text})"
-
-
-@dataclass(frozen=True)
-class ActionEffects:
-    """An action's effects per fluent: the condition under which it adds / deletes each
-    boolean fluent, and the (condition, value) pairs it assigns each object fluent."""
-
-    adds: dict[int, GFormula]
-    dels: dict[int, GFormula]
-    assigns: dict[int, list[tuple[GFormula, ValueExpr]]]
-
-
-def action_effects(action: GroundAction) -> ActionEffects:
-    adds: dict[int, list[GFormula]] = {}
-    dels: dict[int, list[GFormula]] = {}
-    assigns: dict[int, list[tuple[GFormula, ValueExpr]]] = {}
-    for effect in action.effects:
-        for index in effect.adds:
-            adds.setdefault(index, []).append(effect.condition)
-        for index in effect.dels:
-            dels.setdefault(index, []).append(effect.condition)
-        for fluent, value in effect.assigns:
-            assigns.setdefault(fluent, []).append((effect.condition, value))
-    return ActionEffects(
-        {i: g_or(c) for i, c in adds.items()},
-        {i: g_or(c) for i, c in dels.items()},
-        assigns,
-    )
-
-
-def derived_refs(formula: GFormula) -> set[int]:
-    if isinstance(formula, GDerived):
-        return {formula.index}
-    if isinstance(formula, GNot):
-        return derived_refs(formula.arg)
-    if isinstance(formula, (GAnd, GOr)):
-        return {r for a in formula.args for r in derived_refs(a)}
-    return set()
-
-
-def state_refs(formula: GFormula) -> set[tuple[str, int]]:
-    """The basic fluents a formula reads directly: ``("p", i)`` and ``("f", i)``."""
-    if isinstance(formula, GAtom):
-        return {("p", formula.index)}
-    if isinstance(formula, GValue):
-        return {("f", formula.fluent)}
-    if isinstance(formula, GSame):
-        return {("f", formula.left), ("f", formula.right)}
-    if isinstance(formula, GNot):
-        return state_refs(formula.arg)
-    if isinstance(formula, (GAnd, GOr)):
-        return {r for a in formula.args for r in state_refs(a)}
-    return set()
 
 
 class Encoder:
@@ -456,40 +312,3 @@ def _layer_names(previous: dict[int, str], members: set[int], step: str) -> Name
         return previous[k] if k in members else f"d{k}_{step}"
 
     return name
-
-
-def relaxed_layers(task: GroundTask) -> list[int]:
-    """The layer of the delete-relaxed planning graph where each action first becomes
-    applicable (unreached actions get the layer after the last)."""
-    from tmkit.task.invariants import _Facts  # the same fact numbering
-
-    facts = _Facts(task)
-    reached = {2 * i for i in task.init_atoms}
-    reached |= {2 * facts.value[(f, v)] for f, v in enumerate(task.init_values)}
-    needs = [[lit for lit in facts.literals(a.precondition) if lit % 2 == 0] for a in task.actions]
-    layer: dict[int, int] = {}
-    current = 0
-    while True:
-        new: set[int] = set()
-        for j, action in enumerate(task.actions):
-            if j in layer or not all(lit in reached for lit in needs[j]):
-                continue
-            layer[j] = current
-            for effect in action.effects:
-                new.update(2 * x for x in effect.adds)
-                for f, expr in effect.assigns:
-                    values = task.domains[f] if isinstance(expr, GCopy) else (expr,)
-                    new.update(2 * facts.value[(f, v)] for v in values if (f, v) in facts.value)
-        if not new - reached:
-            break
-        reached |= new
-        current += 1
-    return [layer.get(j, current + 1) for j in range(len(task.actions))]
-
-
-def step_order(task: GroundTask) -> list[int]:
-    """The order of actions inside a parallel step: grouped by their first argument (the
-    object they move, in most domains), and within a group by relaxed layer, so that the
-    actions that enable others come first and one step can chain many actions."""
-    layers = relaxed_layers(task)
-    return sorted(range(len(task.actions)), key=lambda j: (task.actions[j].args[:1], layers[j], j))

@@ -55,16 +55,19 @@ from tmkit.task.model import Problem
 from tmkit.task.pipeline import StageClock, Statistics, ground_problem
 from tmkit.task.planner import PlannerOptions
 from tmkit.task.plans import Plan, PlanResult, PlanStatus
-from tmkit.task.smt_encoding import (
-    ENCODINGS,
-    Encoder,
-    View,
-    conj,
-    disj,
-    neg,
-    state_view,
-    step_order,
+from tmkit.task.smt_constraints import (
+    TEMPLATE_STEP,
+    block_assignment,
+    forbid_sequence_text,
+    forbid_sequential_plan,
+    forbid_text,
+    invariant_template,
+    state_step_texts,
+    state_text,
 )
+from tmkit.task.smt_encoding import ENCODINGS, Encoder
+from tmkit.task.smt_text import state_view
+from tmkit.task.step_order import step_order
 
 #: How often :meth:`SmtSession.cancel` re-sends the interrupt while a check runs, s.
 INTERRUPT_PERIOD = 0.01
@@ -259,7 +262,7 @@ class SmtSession:
         elif c.when in (Occurrence.ALWAYS, Occurrence.NEVER):
             for t in range(first, h):
                 self._assert_step(c, t)
-            self._assert(self._state_text(c, state_view(str(h))))
+            self._assert(state_text(self._encoder, c, state_view(str(h))))
         elif c.when is Occurrence.FINAL:
             self._assert(self._encoder.render.formula(c.formula, state_view(str(h))))
         else:
@@ -271,16 +274,11 @@ class SmtSession:
     def _assert_step(self, c: GroundConstraint, t: int) -> None:
         """The clauses of a step-wise constraint for step ``t``."""
         if isinstance(c, GroundForbid):
-            self._assert(self._forbid_text(c, t))
+            self._assert(forbid_text(self._encoder, c, t))
         elif isinstance(c, GroundStateFormula):
-            self._assert(self._state_text(c, state_view(str(t))))
-            if self.options.encoding == "parallel":
-                # every state inside the step: the one each taken action starts from
-                for j in range(len(self._task.actions)):
-                    view = self._encoder.view_before(j, t)
-                    text = self._state_text(c, view)
-                    if text != "true":
-                        self._assert(f"(=> {self._encoder.action_name(j, t)} {text})")
+            parallel = self.options.encoding == "parallel"
+            for text in state_step_texts(self._encoder, c, t, parallel):
+                self._assert(text)
 
     def _assert_in_scope(self, entry: _Active) -> None:
         saved = entry.based_until
@@ -292,99 +290,22 @@ class SmtSession:
         if formula != "true":
             self._solver.from_string(f"(assert {formula})")
 
-    def _forbid_text(self, c: GroundForbid, t: int) -> str:
-        view: View = self._encoder.view_before(c.action, t)
-        parts = [self._encoder.action_name(c.action, t)]
-        parts += [self._encoder.render.formula(lit, view) for lit in c.literals]
-        return neg(conj(parts))
-
-    def _state_text(self, c: GroundStateFormula, view: View) -> str:
-        text = self._encoder.render.formula(c.formula, view)
-        return neg(text) if c.when is Occurrence.NEVER else text
-
     def _assert_forbid_plan(self, c: GroundForbidPlan) -> None:
         h = self._horizon
-        n = len(c.actions)
-        name = self._encoder.action_name
+        if len(c.actions) > h:
+            return
         if self.options.encoding == "sequential":
-            # plans end with empty steps only: the plan's one representation at h
-            if n <= h:
-                parts = [name(j, t) for t, j in enumerate(c.actions)]
-                if n < h:
-                    parts.append(f"(not any_{n})")
-                self._assert(neg(conj(parts)))
+            self._assert(forbid_sequential_plan(self._encoder, c.actions, h))
             return
-        if n > h:
-            return
-        self._solver.from_string(self._forbid_sequence_text(c.actions))
-
-    def _forbid_sequence_text(self, plan: Sequence[int]) -> str:
-        """ "The linearized plan is not ``plan``", whatever the grouping into steps.
-
-        ``z{t}_{k}``: the actions of the steps before ``t``, in order, are the first ``k``
-        of ``plan``. A step takes a segment of it (actions in the step order, none of the
-        plan's others and nothing else) or leaves the automaton with no state at all.
-        """
         self._fresh += 1
-        h, n = self._horizon, len(plan)
-        tag = f"fp{self._fresh}"
-        name = self._encoder.action_name
-        position = self._encoder.position
-        members = sorted(set(plan))
-        outside = [j for j in range(len(self._task.actions)) if j not in set(plan)]
-        lines = []
-        for t in range(h + 1):
-            lines += [f"(declare-const {tag}z{t}_{k} Bool)" for k in range(n + 1)]
-        lines.append(f"(assert {tag}z0_0)")
-        lines += [f"(assert (not {tag}z0_{k}))" for k in range(1, n + 1)]
-        segments = []  # (k, k2): plan[k:k2] can be one step (strictly in the step order)
-        for k in range(n + 1):
-            segments.append((k, k))
-            for k2 in range(k + 1, n + 1):
-                if k2 - k > 1 and position[plan[k2 - 1]] <= position[plan[k2 - 2]]:
-                    break
-                segments.append((k, k2))
-        for t in range(h):
-            other = disj([name(j, t) for j in outside])
-            by_end: dict[int, list[str]] = {}
-            for k, k2 in segments:
-                taken = set(plan[k:k2])
-                parts = [f"{tag}z{t}_{k}", neg(other)]
-                parts += [name(j, t) if j in taken else neg(name(j, t)) for j in members]
-                by_end.setdefault(k2, []).append(conj(parts))
-            for k2 in range(n + 1):
-                lines.append(f"(assert (= {tag}z{t + 1}_{k2} {disj(by_end.get(k2, []))}))")
-        lines.append(f"(assert (not {tag}z{h}_{n}))")
-        return "\n".join(lines)
-
-    def _block_assignment(self, groups: list[list[int]]) -> str:
-        """A clause that excludes exactly this set of actions at each step."""
-        parts: list[str] = []
-        for t, group in enumerate(groups):
-            chosen = set(group)
-            for j in range(len(self._task.actions)):
-                name = self._encoder.action_name(j, t)
-                parts.append(neg(name) if j in chosen else name)
-        return "(or " + " ".join(parts) + ")" if parts else "false"
+        self._solver.from_string(
+            forbid_sequence_text(self._encoder, c.actions, h, f"fp{self._fresh}")
+        )
 
     def _invariant_text(self, t: int) -> str:
         if self._invariant_template is None:
-            facts = self._invariants.facts
-            code = self._encoder.render.code
-            lines = []
-            for l1, l2 in self._invariants.clauses:
-                lits = []
-                for lit in (l1, l2):
-                    fact = facts[lit // 2]
-                    text = (
-                        f"p{fact[1]}_@t@"
-                        if fact[0] == "p"
-                        else f"(= f{fact[1]}_@t@ {code(fact[-1])})"
-                    )
-                    lits.append(neg(text) if lit % 2 else text)
-                lines.append(f"(assert (or {lits[0]} {lits[1]}))")
-            self._invariant_template = "\n".join(lines)
-        return self._invariant_template.replace("@t@", str(t))
+            self._invariant_template = invariant_template(self._encoder, self._invariants)
+        return self._invariant_template.replace(TEMPLATE_STEP, str(t))
 
     # --- solving and reading plans ------------------------------------------------------
     def _check(self, remaining: float | None) -> z3.CheckSatResult:
@@ -427,7 +348,7 @@ class SmtSession:
             return not any(violated(self._task, e.constraint, plan, along) for e in self._active)
 
         if not acceptable(actions, states):
-            self._assert(self._block_assignment(groups))
+            self._assert(block_assignment(self._encoder, groups))
             return None
         # Drop detours, as long as the plan stays within the constraints (a detour that
         # makes the plan differ from a forbidden one stays).
