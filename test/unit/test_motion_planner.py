@@ -272,3 +272,21 @@ def test_a_goal_already_met_is_a_motion_of_one_waypoint(
     result = planner.plan_to_pose(baxter, q0, *ARM, T)
     assert result.segment.waypoints.shape == (1, 7) and result.segment.duration == 0.0
     assert math.isclose(result.statistics.path_length, 0.0)
+
+
+@pytest.mark.parametrize("name", ["RRTConnect", "SBL"])
+def test_baxter_plans_repeat_with_the_seed(baxter: SceneGraph, name: str) -> None:
+    """The whole request — IK restarts, planning, simplification — repeats exactly with
+    the same seed, even with other plans (other seeds) made in between."""
+    q0 = baxter.variables.default()
+    goal = PoseGoal(top_grasp((0.65, -0.5, 0.0)), Orientation.ABOUT_Z)
+
+    def plan(seed: int) -> np.ndarray:
+        settings = MotionSettings(planner=name, seed=seed)
+        return MotionPlanner(settings).plan_to_pose(baxter, q0, *ARM, goal).segment.waypoints
+
+    first = plan(11)
+    other = plan(12)
+    again = plan(11)
+    assert np.array_equal(first, again)
+    assert first.shape != other.shape or not np.array_equal(first, other)

@@ -17,7 +17,7 @@ from tmkit.motion import MotionPlanner, MotionSettings, verify_segment
 from tmkit.motion.planners import OMPL_PLANNERS, OUR_PLANNERS, PLANNER_NAMES, make_planner
 from tmkit.motion.planners.bitrrt import BiTRRT
 from tmkit.motion.planners.common import StateStore
-from tmkit.motion.planners.lazyprm import _ends_inwards
+from tmkit.motion.planners.lazyprm import LazyPRM, _ends_inwards
 from tmkit.motion.planners.registry import THREADED
 from tmkit.motion.planners.sbl import SBL
 from tmkit.motion.space import make_space, path_values, resolution_fraction, seed_ompl, to_state
@@ -219,3 +219,45 @@ def check_sbl_trees(sbl: SBL) -> None:
     for tree in (0, 1):
         members = sorted(i for cell in sbl.cells[tree].values() for i in cell)
         assert members == [i for i, t in enumerate(sbl.tree_of) if t == tree]
+
+
+def test_lazyprm_checks_only_what_the_path_needs_and_enhances_near_collisions() -> None:
+    holder: list[LazyPRM] = []
+
+    def make(si):
+        holder.append(LazyPRM(si))
+        return holder[0]
+
+    _, values, _ = wall_problem("LazyPRM", 2, make)
+    prm = holder[0]
+    assert prm.seeds  # edges through the wall were found in collision and remembered
+    path = [int(np.argmin(np.linalg.norm(prm.store.values - v, axis=1))) for v in values]
+    for a, b in itertools.pairwise(path):
+        assert prm.edges[a][b] is True  # every edge of the answer was checked valid
+    checked_nodes = sum(1 for s in prm.status_of if s != 0)
+    assert checked_nodes < len(prm.status_of)  # lazy: most of the roadmap never checked
+    assert all(not prm.edges[i] for i, s in enumerate(prm.status_of) if s == 2)
+
+
+def test_est_weights_count_the_neighbours_exactly() -> None:
+    from tmkit.motion.planners.est import EST, NEIGHBOURHOOD
+    from tmkit.motion.planners.est import _Tree as EstTree
+
+    holder: list[EST] = []
+
+    def make(si):
+        holder.append(EST(si, 0.3))
+        return holder[0]
+
+    wall_problem("EST", 3, make)
+    est = holder[0]
+    tree = EstTree(est, [np.zeros(2)], NEIGHBOURHOOD * est.range)
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        tree.add(rng.uniform(-1, 1, 2), 0)
+    points = tree.store.values
+    brute = [int(np.sum(np.linalg.norm(points - p, axis=1) <= tree.radius)) for p in points]
+    np.testing.assert_array_equal(tree.weights, brute)
+    picks = np.bincount([tree.pick(rng.uniform()) for _ in range(20_000)], minlength=len(points))
+    expected = (1.0 / tree.weights) / np.sum(1.0 / tree.weights)
+    assert np.abs(picks / 20_000 - expected).max() < 0.01  # ∝ 1 / w

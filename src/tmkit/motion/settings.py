@@ -59,7 +59,7 @@ class MotionSettings:
     velocity_scale: float = 1.0
     acceleration_time: float = 0.5
     ik_restarts: int = 60
-    ik_solutions: int = 6
+    ik_solutions: int = 4
     planner_range: float | None = None
     optimize: bool = False
     cartesian_step: float = 0.005

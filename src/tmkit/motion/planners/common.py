@@ -16,6 +16,7 @@ the tests); calling ``distance`` per pair from Python would cost O(n) calls per 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -93,6 +94,7 @@ class PythonPlanner(ob.Planner):
         self.space = si.getStateSpace()
         self.dimension = int(si.getStateDimension())
         self.range = 0.0
+        self.neighbourhood = 0.0
         self.resolution = 0.0
         self.rng: Any = None
         self.sampler: Any = None
@@ -101,6 +103,8 @@ class PythonPlanner(ob.Planner):
         super().setup()
         extent = float(self.si.getMaximumExtent())
         self.range = self.planner_range or RANGE_FRACTION * extent
+        # Half-width of the box around a state whose diagonal is the range.
+        self.neighbourhood = self.range / math.sqrt(max(1, self.dimension))
         self.resolution = float(self.space.getLongestValidSegmentLength())
 
     def begin(self) -> None:

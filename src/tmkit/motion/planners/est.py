@@ -10,7 +10,8 @@ Each iteration expands one tree (in turn):
    number of the tree's nodes within the neighbourhood radius of ``x`` (the paper's
    weight: sparsely explored regions are expanded first). Weights are kept exact,
    updated as nodes are added;
-2. draw ``y`` uniformly in the neighbourhood of ``x`` (within the range, per coordinate);
+2. draw ``y`` uniformly in the neighbourhood of ``x`` (the box around it whose diagonal
+   is the range);
 3. keep ``y`` as a child of ``x`` if it is valid and the motion ``x → y`` is valid;
 4. try to join the other tree: if its node nearest ``y`` is within the range and the
    motion between them is valid, the two branches make the path.
@@ -88,7 +89,7 @@ class EST(PythonPlanner):
         while not ptc.eval():
             tree, other = trees[growing], trees[1 - growing]
             x = tree.pick(self.rng.uniform01())
-            y = self.sample_near(tree.store.states[x], self.range)
+            y = self.sample_near(tree.store.states[x], self.neighbourhood)
             y_state = self.state(y)
             if self.si.isValid(y_state) and self.si.checkMotion(tree.store.states[x], y_state):
                 new = tree.add(y, x)

@@ -40,6 +40,19 @@ class LazyPRM(PythonPlanner):
 
     def __init__(self, si: Any, planner_range: float | None = None) -> None:
         super().__init__(si, "LazyPRM", planner_range)
+        self._reset()
+
+    def _reset(self) -> None:
+        self.store = StateStore(self.space, self.dimension)
+        self.status_of: list[int] = []
+        self.edges: list[dict[int, bool]] = []  # per node: neighbour -> edge checked valid
+        self.seeds: list[FloatArray] = []  # midpoints of edges found in collision
+        self.starts: list[int] = []
+        self.goals: list[int] = []
+
+    def clear(self) -> None:
+        super().clear()
+        self._reset()
 
     def solve(self, ptc: Any) -> Any:
         self.begin()
@@ -48,10 +61,7 @@ class LazyPRM(PythonPlanner):
             return self.status("INVALID_START")
         if not goals:
             return self.status("INVALID_GOAL")
-        self.store = StateStore(self.space, self.dimension)
-        self.status_of: list[int] = []
-        self.edges: list[dict[int, bool]] = []  # neighbour -> checked valid
-        self.seeds: list[FloatArray] = []
+        self._reset()  # one roadmap per query: the paper's single-query use
         self.starts = [self._add(q, VALID) for q in starts]
         self.goals = [self._add(q, VALID) for q in goals]
         self._grow(INITIAL_SAMPLES, ptc)
@@ -82,7 +92,7 @@ class LazyPRM(PythonPlanner):
                 return
             if self.seeds and i % 2 == 1:
                 seed = self.seeds[self.rng.uniformInt(0, len(self.seeds) - 1)]
-                values = self.sample_near(self.state(seed), self.range / 4.0)
+                values = self.sample_near(self.state(seed), self.neighbourhood / 4.0)
             else:
                 values = self.sample_uniform()
             self._add(values)

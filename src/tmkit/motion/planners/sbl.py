@@ -9,9 +9,9 @@ only milestones are checked when made, edges are checked lazily:
 - **Expansion** (each tree in turn): pick a milestone with probability inversely
   proportional to the local density — a non-empty cell of a grid over a projection of
   the space (the state space's default OMPL projection) uniformly, then a milestone in
-  it uniformly; draw a new configuration uniformly within the range of it; if that is
-  in collision, draw again within half the distance, up to :data:`SHRINK_ATTEMPTS`
-  times. The valid one becomes a child milestone (its edge untested).
+  it uniformly; draw a new configuration uniformly in the box around it whose diagonal
+  is the range; if that is in collision, draw again within half the distance, up to
+  :data:`SHRINK_ATTEMPTS` times. The valid one becomes a child milestone (its edge untested).
 - **Connection**: the other tree's milestone nearest the new one, if within the range,
   gives a *bridge*; the path root → … → bridge → … → root is then tested.
 - **Lazy path test**: every untested edge of the path is refined one level at a time —
@@ -41,6 +41,22 @@ class SBL(PythonPlanner):
 
     def __init__(self, si: Any, planner_range: float | None = None) -> None:
         super().__init__(si, "SBL", planner_range)
+        self.projection: Any = None
+        self._reset()
+
+    def _reset(self) -> None:
+        self.store = StateStore(self.space, self.dimension)
+        self.tree_of: list[int] = []  # 0: the start tree, 1: the goal tree
+        self.parent: list[int] = []  # -1 for a root
+        self.children: list[set[int]] = []
+        self.cells: tuple[dict[tuple[int, ...], list[int]], ...] = ({}, {})
+        self.cell_of: list[tuple[int, ...]] = []
+        self.levels: dict[tuple[int, int], int] = {}  # edge -> bisection level tested
+        self.transfers = 0  # branches handed to the other tree
+
+    def clear(self) -> None:
+        super().clear()
+        self._reset()
 
     # ------------------------------------------------------------------ solving
     def solve(self, ptc: Any) -> Any:
@@ -52,14 +68,7 @@ class SBL(PythonPlanner):
             return self.status("INVALID_GOAL")
         self.projection = self.space.getDefaultProjection()
         self.coordinates = np.zeros(int(self.projection.getDimension()), dtype=np.int32)
-        self.store = StateStore(self.space, self.dimension)
-        self.tree_of: list[int] = []
-        self.parent: list[int] = []
-        self.children: list[set[int]] = []
-        self.cells: tuple[dict[tuple[int, ...], list[int]], ...] = ({}, {})
-        self.cell_of: list[tuple[int, ...]] = []
-        self.levels: dict[tuple[int, int], int] = {}
-        self.transfers = 0  # branches handed to the other tree
+        self._reset()
         for tree, roots in ((0, starts), (1, goals)):
             for q in roots:
                 self._add(q, tree, -1)
@@ -91,7 +100,7 @@ class SBL(PythonPlanner):
         keys = list(cells)
         members = cells[keys[self.rng.uniformInt(0, len(keys) - 1)]]
         milestone = members[self.rng.uniformInt(0, len(members) - 1)]
-        distance = self.range
+        distance = self.neighbourhood
         for _ in range(SHRINK_ATTEMPTS):
             values = self.sample_near(self.store.states[milestone], distance)
             if self.si.isValid(self.state(values)):
