@@ -22,43 +22,25 @@ colliding frames seen), :class:`~tmkit.motion.errors.MotionCancelledError` when 
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import numpy.typing as npt
 
-from tmkit.errors import one_of
-from tmkit.motion import ik
-from tmkit.motion.cancel import Budget, CancelToken
+from tmkit.motion.cancel import CancelToken
 from tmkit.motion.cartesian import cartesian_path
 from tmkit.motion.errors import MotionError, MotionPlanningError
 from tmkit.motion.goals import PoseGoal, pose_goal
 from tmkit.motion.models import ModelCache
 from tmkit.motion.planning import JointPath, plan_path
+from tmkit.motion.request import JointGoal, Request, ik_goals, joint_goal, make_request
 from tmkit.motion.result import MotionResult, MotionStatistics, path_length, timed_segment
 from tmkit.motion.settings import MotionSettings
-from tmkit.motion.space import planning_bounds
-from tmkit.motion.validity import ChainValidity
 from tmkit.motion.verify import verify_segment
-from tmkit.scene.chain import Chain
 from tmkit.scene.config import Configuration
 from tmkit.scene.graph import SceneGraph
 
 FloatArray = npt.NDArray[np.float64]
-JointGoal = Mapping[str, float] | Configuration | npt.ArrayLike
-
-
-@dataclass(frozen=True)
-class _Request:
-    scene: SceneGraph
-    config: Configuration
-    chain: Chain
-    validity: ChainValidity
-    bounds: tuple[FloatArray, FloatArray]
-    start: FloatArray
-    settings: MotionSettings
-    budget: Budget
 
 
 class MotionPlanner:
@@ -88,7 +70,7 @@ class MotionPlanner:
         began = time.monotonic()
         if target.satisfied_by(request.chain.fk(request.start)):
             return self._finish(request, np.array([request.start]), ik_time=0.0)
-        solutions = self._ik(request, target, request.settings.ik_solutions)
+        solutions = ik_goals(request, target, request.settings.ik_solutions)
         ik_time = time.monotonic() - began
         path = plan_path(
             request.validity,
@@ -118,26 +100,9 @@ class MotionPlanner:
         (chain variables not named keep their start value), a full configuration of the
         scene (its chain values are used), or an array in the chain's variable order."""
         request = self._request(scene, config, root, tip, settings, cancel)
-        q_goal = self._joint_goal(request, goal)
+        q_goal = joint_goal(request, goal)
         if float(np.max(np.abs(q_goal - request.start))) <= 1e-12:
             return self._finish(request, np.array([request.start]), ik_time=0.0)
-        outside = [
-            name
-            for name, value, low, high in zip(
-                request.chain.variables, q_goal, *request.bounds, strict=True
-            )
-            if not low <= value <= high
-        ]
-        if outside:
-            raise MotionPlanningError(
-                f"the goal configuration is outside the joint limits of {', '.join(outside)}"
-            )
-        if not request.validity.is_valid(q_goal, examine=True):
-            pairs = request.validity.colliding_pairs(q_goal)
-            raise MotionPlanningError(
-                "the goal configuration is in collision: " + _pairs_text(pairs),
-                colliding_frames=pairs,
-            )
         path = plan_path(
             request.validity,
             request.chain.variables,
@@ -196,7 +161,7 @@ class MotionPlanner:
                 f"a Cartesian offset needs three finite values, got {offset.tolist()}",
                 expected="(dx, dy, dz) in m, world axes",
             )
-        chain = self._chain(scene, config, root, tip)
+        chain = self.models.chain(scene, root, tip, config)
         T = np.array(chain.fk(config.vector[chain.indices]))
         T[:3, 3] += offset
         return self.plan_cartesian(scene, config, root, tip, T, settings=settings, cancel=cancel)
@@ -217,14 +182,11 @@ class MotionPlanner:
         ``goal`` (the first nearest the start, usually); a :class:`MotionPlanningError`
         when there is none."""
         request = self._request(scene, config, root, tip, settings, cancel)
-        solutions = self._ik(request, pose_goal(goal), count)
+        solutions = ik_goals(request, pose_goal(goal), count)
         indices = request.chain.indices
         return tuple(config.with_vector_at(indices, q) for q in solutions)
 
     # ------------------------------------------------------------------ parts
-    def _chain(self, scene: SceneGraph, config: Configuration, root: str, tip: str) -> Chain:
-        return self.models.chain(scene, root, tip, config)
-
     def _request(
         self,
         scene: SceneGraph,
@@ -233,91 +195,13 @@ class MotionPlanner:
         tip: str,
         settings: MotionSettings | None,
         cancel: CancelToken | None,
-    ) -> _Request:
+    ) -> Request:
         chosen = settings if settings is not None else self.settings
-        budget = Budget(chosen.timeout, cancel)
-        budget.check()
-        if not np.all(np.isfinite(config.vector)):
-            raise MotionError("the start configuration holds a value that is not finite")
-        chain = self._chain(scene, config, root, tip)
-        checker = self.models.models(scene).checker
-        validity = ChainValidity(checker, chain)
-        start = np.array(config.vector[chain.indices], dtype=np.float64)
-        bounds = planning_bounds(scene, chain)
-        outside = [
-            f"{name} = {value:.6g} (limits [{low:.6g}, {high:.6g}])"
-            for name, value, low, high in zip(chain.variables, start, *bounds, strict=True)
-            if not low - 1e-9 <= value <= high + 1e-9
-        ]
-        if outside:
-            raise MotionPlanningError(
-                "the start is outside the joint limits: " + "; ".join(outside)
-            )
-        start = np.clip(start, *bounds)
-        if not validity.is_valid(start, examine=True):
-            pairs = validity.colliding_pairs(start)
-            raise MotionPlanningError(
-                "the start configuration is in collision: " + _pairs_text(pairs),
-                colliding_frames=pairs,
-            )
-        return _Request(scene, config, chain, validity, bounds, start, chosen, budget)
-
-    def _ik(self, request: _Request, goal: PoseGoal, wanted: int) -> list[FloatArray]:
-        settings = request.settings
-        found = ik.solve(
-            request.chain,
-            goal,
-            request.start,
-            request.bounds,
-            np.random.default_rng(settings.seed),
-            restarts=settings.ik_restarts,
-            wanted=wanted,
-            accept=lambda q: request.validity.is_valid(q, examine=True),
-            budget=request.budget,
-        )
-        if not found.solutions:
-            if found.converged:
-                why = f"all {found.converged} solutions found collide"
-            else:
-                why = "no descent reached the pose (out of reach?)"
-            raise MotionPlanningError(
-                f"no collision-free inverse kinematics solution for '{request.chain.tip}' "
-                f"after {found.descents} descents: {why}",
-                colliding_frames=request.validity.log.pairs(),
-            )
-        return list(found.solutions)
-
-    def _joint_goal(self, request: _Request, goal: JointGoal) -> FloatArray:
-        chain = request.chain
-        if isinstance(goal, Configuration):
-            if goal.table != request.scene.variables:
-                raise MotionError("the goal configuration is not one of this scene's")
-            values = np.array(goal.vector[chain.indices], dtype=np.float64)
-        elif isinstance(goal, Mapping):
-            values = request.start.copy()
-            position = {name: i for i, name in enumerate(chain.variables)}
-            for name, value in goal.items():
-                if name not in position:
-                    raise MotionError(
-                        f"'{name}' is not a variable of the chain '{chain.root}' → '{chain.tip}'",
-                        expected=one_of(chain.variables),
-                    )
-                values[position[name]] = float(value)
-        else:
-            values = np.array(goal, dtype=np.float64).reshape(-1)
-            if values.shape != (len(chain.variables),):
-                raise MotionError(
-                    f"a joint goal of this chain has {len(chain.variables)} values, "
-                    f"not {values.size}",
-                    expected=f"values for: {', '.join(chain.variables)}",
-                )
-        if not np.all(np.isfinite(values)):
-            raise MotionError("the goal configuration holds a value that is not finite")
-        return values
+        return make_request(self.models, scene, config, root, tip, chosen, cancel)
 
     def _finish(
         self,
-        request: _Request,
+        request: Request,
         waypoints: FloatArray,
         *,
         ik_time: float,
@@ -357,11 +241,6 @@ class MotionPlanner:
             )
         final = request.config.with_vector_at(chain.indices, segment.end)
         return MotionResult(segment, final, stats)
-
-
-def _pairs_text(pairs: tuple[tuple[str, str], ...]) -> str:
-    shown = ", ".join(f"{a}–{b}" for a, b in pairs[:6])
-    return shown + (f" (and {len(pairs) - 6} more)" if len(pairs) > 6 else "")
 
 
 def plan_to_pose(

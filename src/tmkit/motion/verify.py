@@ -6,9 +6,10 @@ piece is walked with an adaptive step chosen by forward kinematics (Pinocchio): 
 two consecutive checks, the origin of every frame with collision geometry that the
 segment moves — the end effector, a grasped object, every link of the arm — moves at
 most ``resolution`` (default 1 cm, as a straight chord; a step that moves more is made
-shorter and tried again), and no joint moves more than :data:`MAX_JOINT_STEP`; each
-state is checked for collision by the scene layer's checker. Every waypoint is checked against
-the joint limits, and consecutive segments of a plan must join.
+shorter and tried again), and no joint moves more than
+:data:`~tmkit.motion.sweep.MAX_JOINT_STEP`; each state is checked for collision by the
+scene layer's checker. Every waypoint is checked against the joint limits, and
+consecutive segments of a plan must join.
 
 The report names the first failure in execution order: the segment, the piece (from
 waypoint ``i`` to ``i + 1``), the fraction along it, and the time from the segment's
@@ -23,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from tmkit.motion.models import ModelCache, SceneModels
+from tmkit.motion.models import ModelCache
+from tmkit.motion.sweep import Sweep, quintic_time
 from tmkit.plan.model import MotionSegment, Reparent, TaskMotionPlan
 from tmkit.scene.config import Configuration
 from tmkit.scene.errors import SceneError
@@ -33,8 +35,6 @@ FloatArray = npt.NDArray[np.float64]
 
 #: Largest travel (m) of any moved frame's origin between two checks.
 VERIFY_RESOLUTION = 0.01
-#: Largest change (rad or m) of any joint between two checks.
-MAX_JOINT_STEP = 0.05
 #: Waypoints may exceed limits by this much (rounding), rad or m.
 LIMIT_TOLERANCE = 1e-9
 #: A segment must start within this (rad or m) of where the previous one ended.
@@ -82,81 +82,6 @@ class VerificationReport:
         return self.failure is None
 
 
-def _quintic_time(fraction: float, t0: float, t1: float) -> float:
-    """The time at which the rest-to-rest quintic scaling has covered ``fraction``."""
-    low, high = 0.0, 1.0
-    for _ in range(50):
-        tau = (low + high) / 2.0
-        if tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau) < fraction:
-            low = tau
-        else:
-            high = tau
-    return t0 + (low + high) / 2.0 * (t1 - t0)
-
-
-class _Sweep:
-    """Walks the pieces of one segment in one graph."""
-
-    def __init__(self, models: SceneModels, variables: tuple[str, ...], resolution: float) -> None:
-        import pinocchio as pin
-
-        self.models = models
-        self.resolution = resolution
-        graph = models.graph
-        moved: set[str] = set()
-        wanted = set(variables)
-        for frame in graph.frames():
-            joint = frame.joint
-            if frame.parent in moved or (joint is not None and joint.variable in wanted):
-                moved.add(frame.name)
-        kin = models.kinematics
-        bodies = [n for n in graph.order if n in moved and graph[n].collision_geometry]
-        self.frame_ids = [kin.frame_id(name) for name in bodies or sorted(moved)]
-        self._fk = pin.framesForwardKinematics
-        self.checks = 0
-        self.largest = 0.0
-
-    def points(self, q: FloatArray) -> FloatArray:
-        kin = self.models.kinematics
-        self._fk(kin.model, kin.data, kin.q_pin(q))
-        placements = kin.data.oMf
-        if not self.frame_ids:
-            return np.zeros((0, 3))
-        return np.array([placements[i].translation for i in self.frame_ids])
-
-    def collides(self, q: FloatArray) -> bool:
-        self.checks += 1
-        return bool(self.models.checker.in_collision(q))
-
-    def first_collision(self, q_a: FloatArray, q_b: FloatArray) -> tuple[float, FloatArray] | None:
-        """The first colliding (fraction, configuration) after ``q_a`` up to ``q_b``."""
-        delta = q_b - q_a
-        largest_joint = float(np.max(np.abs(delta))) if delta.size else 0.0
-        if largest_joint == 0.0:
-            return None
-        h_max = min(1.0, MAX_JOINT_STEP / largest_joint)
-        s, h = 0.0, h_max
-        P = self.points(q_a)
-        while s < 1.0:
-            h = min(h, 1.0 - s)
-            while True:
-                q = q_a + (s + h) * delta
-                P_new = self.points(q)
-                travel = float(np.max(np.linalg.norm(P_new - P, axis=1))) if len(P) else 0.0
-                if travel <= self.resolution or h < 1e-9:
-                    break
-                h *= max(0.1, 0.9 * self.resolution / travel)  # travel is about ∝ h
-            s = 1.0 if s + h >= 1.0 - 1e-12 else s + h
-            self.largest = max(self.largest, travel)
-            if self.collides(q_a + s * delta):
-                return s, q_a + s * delta
-            P = P_new
-            # The next step: the one that would move this much, a little less.
-            grow = 0.95 * self.resolution / travel if travel > 0.0 else 2.0
-            h = min(h * min(2.0, grow), h_max)
-        return None
-
-
 def verify_segment(
     scene: SceneGraph,
     config: Configuration,
@@ -184,7 +109,7 @@ def _prepare(
     cache: ModelCache,
     resolution: float,
     index: int,
-) -> tuple[_Sweep, FloatArray] | VerificationFailure:
+) -> tuple[Sweep, FloatArray] | VerificationFailure:
     table = scene.variables
     unknown = [name for name in segment.variables if name not in table]
     if unknown:
@@ -208,11 +133,11 @@ def _prepare(
             )
     full = np.repeat(config.vector[None, :], len(segment.waypoints), axis=0)
     full[:, columns] = segment.waypoints
-    return _Sweep(cache.models(scene), segment.variables, resolution), full
+    return Sweep(cache.models(scene), segment.variables, resolution), full
 
 
 def _walk(
-    sweep: _Sweep, segment: MotionSegment, full: FloatArray, index: int
+    sweep: Sweep, segment: MotionSegment, full: FloatArray, index: int
 ) -> VerificationFailure | None:
     times = segment.times
     checker = sweep.models.checker
@@ -232,7 +157,7 @@ def _walk(
             continue
         fraction, q = hit
         time = (
-            _quintic_time(fraction, float(times[i]), float(times[i + 1]))
+            quintic_time(fraction, float(times[i]), float(times[i + 1]))
             if times is not None
             else None
         )
