@@ -290,3 +290,21 @@ def test_baxter_plans_repeat_with_the_seed(baxter: SceneGraph, name: str) -> Non
     again = plan(11)
     assert np.array_equal(first, again)
     assert first.shape != other.shape or not np.array_equal(first, other)
+
+
+def test_a_motion_failing_the_recheck_is_planned_again_finer(planner: MotionPlanner) -> None:
+    """At a coarse resolution (0.3 rad: the tip moves 27 cm between checks) OMPL takes the
+    straight line through a 4 mm sheet; the 1 cm re-check refuses it, and the motion is
+    planned again at a quarter of the resolution, around the sheet."""
+    scene = planar_arm([("sheet", (0.75, 0.0, 0.0), (0.1, 0.004, 0.2))])
+    start = scene.variables.configuration([-0.5, 0.0, 0.0])
+    settings = MotionSettings(resolution=0.3)
+    result = planner.plan_to_configuration(
+        scene, start, "world", "tip", [0.5, 0.0, 0.0], settings=settings
+    )
+    assert result.statistics.attempts == 2
+    assert verify_segment(scene, start, result.segment).ok
+    unverified = planner.plan_to_configuration(
+        scene, start, "world", "tip", [0.5, 0.0, 0.0], settings=settings.with_(verify=False)
+    )
+    assert not verify_segment(scene, start, unverified.segment).ok  # what was refused

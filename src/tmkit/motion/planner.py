@@ -22,6 +22,7 @@ colliding frames seen), :class:`~tmkit.motion.errors.MotionCancelledError` when 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -41,6 +42,10 @@ from tmkit.scene.config import Configuration
 from tmkit.scene.graph import SceneGraph
 
 FloatArray = npt.NDArray[np.float64]
+#: A planning step of a request: its waypoints (and the OMPL path's figures) for settings.
+Plan = Callable[[MotionSettings], tuple[FloatArray, JointPath | None]]
+#: A motion failing the re-check is planned again at this fraction of the resolution.
+RETRY_RESOLUTION_FACTOR = 0.25
 
 
 class MotionPlanner:
@@ -69,21 +74,23 @@ class MotionPlanner:
         target = pose_goal(goal)
         began = time.monotonic()
         if target.satisfied_by(request.chain.fk(request.start)):
-            return self._finish(request, np.array([request.start]), ik_time=0.0)
+            return self._finish(request, self._stay(request), ik_time=0.0)
         solutions = ik_goals(request, target, request.settings.ik_solutions)
         ik_time = time.monotonic() - began
-        path = plan_path(
-            request.validity,
-            request.chain.variables,
-            request.bounds,
-            request.start,
-            solutions,
-            request.settings,
-            request.budget,
-        )
-        return self._finish(
-            request, path.waypoints, ik_time=ik_time, path=path, goal_states=len(solutions)
-        )
+
+        def plan(settings: MotionSettings) -> tuple[FloatArray, JointPath | None]:
+            path = plan_path(
+                request.validity,
+                request.chain.variables,
+                request.bounds,
+                request.start,
+                solutions,
+                settings,
+                request.budget,
+            )
+            return path.waypoints, path
+
+        return self._finish(request, plan, ik_time=ik_time, goal_states=len(solutions))
 
     def plan_to_configuration(
         self,
@@ -102,17 +109,21 @@ class MotionPlanner:
         request = self._request(scene, config, root, tip, settings, cancel)
         q_goal = joint_goal(request, goal)
         if float(np.max(np.abs(q_goal - request.start))) <= 1e-12:
-            return self._finish(request, np.array([request.start]), ik_time=0.0)
-        path = plan_path(
-            request.validity,
-            request.chain.variables,
-            request.bounds,
-            request.start,
-            [q_goal],
-            request.settings,
-            request.budget,
-        )
-        return self._finish(request, path.waypoints, ik_time=0.0, path=path, goal_states=1)
+            return self._finish(request, self._stay(request), ik_time=0.0)
+
+        def plan(settings: MotionSettings) -> tuple[FloatArray, JointPath | None]:
+            path = plan_path(
+                request.validity,
+                request.chain.variables,
+                request.bounds,
+                request.start,
+                [q_goal],
+                settings,
+                request.budget,
+            )
+            return path.waypoints, path
+
+        return self._finish(request, plan, ik_time=0.0, goal_states=1)
 
     def plan_cartesian(
         self,
@@ -130,17 +141,20 @@ class MotionPlanner:
         :mod:`~tmkit.motion.cartesian`."""
         request = self._request(scene, config, root, tip, settings, cancel)
         target = PoseGoal(np.asarray(T_world_target, dtype=np.float64))
-        began = time.monotonic()
-        waypoints = cartesian_path(
-            request.chain,
-            request.validity,
-            request.bounds,
-            request.start,
-            target.T_world_tip,
-            request.settings,
-            request.budget,
-        )
-        return self._finish(request, waypoints, ik_time=time.monotonic() - began)
+
+        def plan(settings: MotionSettings) -> tuple[FloatArray, JointPath | None]:
+            waypoints = cartesian_path(
+                request.chain,
+                request.validity,
+                request.bounds,
+                request.start,
+                target.T_world_tip,
+                settings,
+                request.budget,
+            )
+            return waypoints, None
+
+        return self._finish(request, plan, ik_time=0.0)
 
     def translate(
         self,
@@ -199,28 +213,41 @@ class MotionPlanner:
         chosen = settings if settings is not None else self.settings
         return make_request(self.models, scene, config, root, tip, chosen, cancel)
 
+    @staticmethod
+    def _stay(request: Request) -> Plan:
+        def stay(settings: MotionSettings) -> tuple[FloatArray, JointPath | None]:
+            return np.array([request.start]), None
+
+        return stay
+
     def _finish(
-        self,
-        request: Request,
-        waypoints: FloatArray,
-        *,
-        ik_time: float,
-        path: JointPath | None = None,
-        goal_states: int = 0,
+        self, request: Request, plan: Plan, *, ik_time: float, goal_states: int = 0
     ) -> MotionResult:
+        """Run ``plan``, time its waypoints and verify them independently. A motion that
+        fails the re-check (the planner's joint-space resolution let a thin obstacle slip
+        between two checks) is planned once more at :data:`RETRY_RESOLUTION_FACTOR` of the
+        resolution before the request fails."""
         settings, chain = request.settings, request.chain
-        segment = timed_segment(request.scene.variables, chain.variables, waypoints, settings)
         verify_time = 0.0
-        if settings.verify and len(segment.waypoints) > 1:
+        for attempt in (1, 2):
+            began = time.monotonic()
+            waypoints, path = plan(settings)
+            run_time = time.monotonic() - began
+            segment = timed_segment(request.scene.variables, chain.variables, waypoints, settings)
+            if not settings.verify or len(segment.waypoints) < 2:
+                break
             began = time.monotonic()
             report = verify_segment(request.scene, request.config, segment, models=self.models)
-            verify_time = time.monotonic() - began
-            if report.failure is not None:
+            verify_time += time.monotonic() - began
+            if report.failure is None:
+                break
+            if attempt == 2 or request.budget.expired():
                 raise MotionPlanningError(
                     "the motion found failed the independent 1 cm re-check: "
                     + report.failure.describe(),
                     colliding_frames=report.failure.colliding_frames,
                 )
+            settings = settings.with_(resolution=settings.resolution * RETRY_RESOLUTION_FACTOR)
         stats = MotionStatistics(
             planner=settings.planner,
             total_time=request.budget.elapsed(),
@@ -231,6 +258,7 @@ class MotionPlanner:
             waypoints=len(segment.waypoints),
             raw_waypoints=len(segment.waypoints),
             path_length=path_length(segment.waypoints),
+            attempts=attempt,
         )
         if path is not None:
             stats = replace(
@@ -239,6 +267,8 @@ class MotionPlanner:
                 simplify_time=path.simplify_time,
                 raw_waypoints=path.raw_waypoints,
             )
+        elif goal_states == 0:  # a Cartesian motion: its IK steps are its planning
+            stats = replace(stats, planning_time=run_time)
         final = request.config.with_vector_at(chain.indices, segment.end)
         return MotionResult(segment, final, stats)
 

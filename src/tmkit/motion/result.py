@@ -19,7 +19,9 @@ FloatArray = npt.NDArray[np.float64]
 
 @dataclass(frozen=True)
 class MotionStatistics:
-    """How a request went. Times in s; ``path_length`` in rad (Euclidean, joint space)."""
+    """How a request went. Times in s; ``path_length`` in rad (Euclidean, joint space);
+    ``attempts`` is 2 when the first motion failed the re-check and was planned again at
+    a finer resolution. For a Cartesian motion, ``planning_time`` is its IK steps."""
 
     planner: str
     total_time: float = 0.0
@@ -32,6 +34,7 @@ class MotionStatistics:
     raw_waypoints: int = 0
     waypoints: int = 0
     path_length: float = 0.0
+    attempts: int = 1
 
 
 @dataclass(frozen=True)
