@@ -31,13 +31,17 @@ class Sink:
     """Collects what the thread publishes (the node's publishers stand here)."""
 
     def __init__(self) -> None:
+        self.buffers = (np.zeros(2), np.zeros(2), np.zeros(2))  # the gantry's 2 joints
         self.joints: list[tuple[int, np.ndarray]] = []
         self.clocks: list[int] = []
         self.poses: list[tuple[int, np.ndarray]] = []
         self.on_joints = None
 
-    def joint_states(self, stamp_ns, positions, velocities, efforts) -> None:  # type: ignore[no-untyped-def]
-        self.joints.append((stamp_ns, positions.copy()))
+    def joint_buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.buffers
+
+    def joint_states(self, stamp_ns: int) -> None:
+        self.joints.append((stamp_ns, self.buffers[0].copy()))
         if self.on_joints is not None:
             self.on_joints()
 

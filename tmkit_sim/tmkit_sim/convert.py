@@ -64,12 +64,11 @@ class RosOutputs:
             ]
         )
 
-    def joint_states(
-        self, stamp_ns: int, positions: np.ndarray, velocities: np.ndarray, efforts: np.ndarray
-    ) -> None:
-        self._p[:] = positions
-        self._v[:] = velocities
-        self._e[:] = efforts
+    def joint_buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The message's positions, velocities and efforts as numpy views to fill."""
+        return self._p, self._v, self._e
+
+    def joint_states(self, stamp_ns: int) -> None:
         set_time(self._joint_msg.header.stamp, stamp_ns)
         self._joint_pub.publish(self._joint_msg)
 

@@ -36,11 +36,12 @@ STABILITY_CHECK_STEPS = 500
 
 
 class Outputs(Protocol):
-    """Where the thread's publications go (the node's publishers)."""
+    """Where the thread's publications go (the node's publishers). The joint state is
+    read straight into ``joint_buffers()`` (positions, velocities, efforts), then
+    published with ``joint_states``."""
 
-    def joint_states(
-        self, stamp_ns: int, positions: np.ndarray, velocities: np.ndarray, efforts: np.ndarray
-    ) -> None: ...
+    def joint_buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+    def joint_states(self, stamp_ns: int) -> None: ...
     def clock(self, stamp_ns: int) -> None: ...
     def objects(self, stamp_ns: int, poses: np.ndarray) -> None: ...
 
@@ -146,8 +147,7 @@ class SimRunner:
         self._requests: queue.SimpleQueue[tuple[str, Any, Reply]] = queue.SimpleQueue()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="simulation", daemon=True)
-        n = len(sim.joint_names)
-        self._positions, self._velocities, self._efforts = np.zeros(n), np.zeros(n), np.zeros(n)
+        self._joint_buffers = outputs.joint_buffers()
         self._poses = np.zeros((len(sim.object_names), 7))
         self._published_count = 0
         self._unstable_seen = 0
@@ -204,11 +204,12 @@ class SimRunner:
             self._check_stability()
 
     def _publish(self, force: bool = False) -> None:
-        steps, rates, stamp = self.sim.steps, self.rates, self.stamp_ns
+        steps, rates = self.sim.steps, self.rates
+        stamp = self.epoch_ns + steps * self.timestep_ns
         if force or steps % rates.joint_states == 0:
-            self.sim.read_joints(self._positions, self._velocities, self._efforts)
+            self.sim.read_joints(*self._joint_buffers)
             self._published_count = self.mailbox.received
-            self.outputs.joint_states(stamp, self._positions, self._velocities, self._efforts)
+            self.outputs.joint_states(stamp)
         if force or steps % rates.clock == 0:
             self.outputs.clock(stamp)
         if self._poses.size and (force or steps % rates.objects == 0):
