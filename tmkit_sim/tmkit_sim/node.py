@@ -16,7 +16,8 @@ Topics published:
   ``/sim/status`` (tmkit_interfaces/SimulationStatus; real-time factor, mode, steps) at
       ``status_rate`` Hz of wall time.
 
-Commands: ``/joint_commands`` (sensor_msgs/JointState, reliable): ``name`` and
+Commands: ``/joint_commands`` (sensor_msgs/JointState; reliable, depth 10: a command
+may name only some joints, e.g. an arm's or a gripper's, so none is dropped): ``name`` and
 ``position`` (rad or m), optionally ``velocity`` (rad/s or m/s, fed forward to the
 servos). Names are URDF joint names or scene variables; the Baxter's grippers are
 commanded by ``l_gripper_l_finger_joint`` and ``r_gripper_l_finger_joint`` (each finger
@@ -147,7 +148,6 @@ class SimNode(Node):
                             callback_group=MutuallyExclusiveCallbackGroup())  # fmt: skip
         self.create_timer(1.0 / s.status_rate, self.publish_status,
                           callback_group=MutuallyExclusiveCallbackGroup())  # fmt: skip
-        self.scene_revision = 0
         self._logged: dict[str, float] = {}
         self.runner.start()
         report = model.report
@@ -216,9 +216,8 @@ class SimNode(Node):
 
     @guarded
     def on_scene_graph(self, msg: SceneGraphMsg) -> None:
-        if msg.revision <= self.scene_revision:
-            return
-        self.scene_revision = msg.revision
+        # Every revision (also after a restart of the scene node, which counts from 1
+        # again): matching grasps to the scene's parents is idempotent.
         known = self.sim.model.layout.body_of
         parents = {}
         for frame in msg.frames:
