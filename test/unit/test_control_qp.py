@@ -1,0 +1,94 @@
+"""The correction QP: Clarabel's answer is the optimum of the box-constrained
+objective (checked against projected gradient), stays in the box, follows the
+reference when the workspace rows are off, falls back to the clipped reference when
+the solver cannot finish, and allocates no arrays per solve."""
+
+from __future__ import annotations
+
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from tmkit.control.errors import ControlError
+from tmkit.control.qp import CorrectionQP, QPSettings
+
+
+def problem(rng: np.random.Generator, k: int):
+    J = rng.normal(size=(6, k))
+    twist = rng.normal(size=6)
+    weights = np.r_[np.full(3, 100.0), np.full(3, 10.0)] * rng.uniform(0.0, 1.0)
+    v_ref = rng.normal(size=k)
+    lo, hi = -rng.uniform(0.0, 1.5, k), rng.uniform(0.0, 1.5, k)
+    return J, twist, weights, v_ref, lo, hi
+
+
+def reference_solution(J, twist, weights, v_ref, lo, hi, regularization):
+    P = J.T @ (weights[:, None] * J) + (1.0 + regularization) * np.eye(J.shape[1])
+    q = -(J.T @ (weights * twist) + v_ref)
+    x = np.clip(np.zeros(len(q)), lo, hi)
+    step = 1.0 / np.linalg.eigvalsh(P).max()
+    for _ in range(40_000):
+        x = np.clip(x - step * (P @ x + q), lo, hi)
+    return x, P, q
+
+
+@pytest.mark.parametrize("k", [1, 3, 7])
+def test_solution_is_the_box_constrained_optimum(k: int) -> None:
+    rng = np.random.default_rng(k)
+    qp = CorrectionQP(k)
+    for _ in range(10):
+        data = problem(rng, k)
+        x = qp.solve(*data).copy()
+        expected, P, q = reference_solution(*data, qp.settings.regularization)
+        _, _, _, _, lo, hi = data
+        assert np.all(x >= lo) and np.all(x <= hi)
+        found, best = 0.5 * x @ P @ x + q @ x, 0.5 * expected @ P @ expected + q @ expected
+        assert found <= best + 1e-6 * (1 + abs(best))
+        np.testing.assert_allclose(x, expected, atol=1e-4)
+    assert qp.failures == 0
+
+
+def test_without_workspace_rows_it_tracks_the_reference() -> None:
+    qp = CorrectionQP(4)
+    v_ref = np.array([0.5, -2.0, 0.1, 3.0])
+    lo, hi = np.full(4, -1.0), np.full(4, 1.0)
+    x = qp.solve(np.ones((6, 4)), np.ones(6), np.zeros(6), v_ref, lo, hi)
+    np.testing.assert_allclose(
+        x, np.clip(v_ref, lo, hi) / np.where(np.abs(v_ref) < 1.0, 1.0001, 1.0), atol=1e-6
+    )
+
+
+def test_an_unfinished_solve_falls_back_to_the_clipped_reference() -> None:
+    qp = CorrectionQP(3, settings=QPSettings(max_iterations=1))
+    v_ref = np.array([2.0, -0.5, 0.0])
+    lo, hi = np.full(3, -1.0), np.full(3, 1.0)
+    x = qp.solve(np.eye(6, 3), np.ones(6), np.full(6, 100.0), v_ref, lo, hi)
+    assert qp.failures == 1
+    np.testing.assert_array_equal(x, [1.0, -0.5, 0.0])
+
+
+def test_bad_settings_are_errors() -> None:
+    with pytest.raises(ControlError):
+        QPSettings(regularization=-1.0)
+    with pytest.raises(ControlError):
+        CorrectionQP(0)
+
+
+def test_solve_allocates_no_arrays() -> None:
+    rng = np.random.default_rng(9)
+    k = 7
+    qp = CorrectionQP(k)
+    data = problem(rng, k)
+    for _ in range(50):
+        qp.solve(*data)  # first-call caches
+    tracemalloc.start()
+    start = tracemalloc.get_traced_memory()[0]
+    tracemalloc.reset_peak()
+    for _ in range(300):
+        qp.solve(*data)
+    current, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert current - start < 1024
+    # What remains: Clarabel's solution list (k floats) and small interpreter objects.
+    assert peak - start < 4096
