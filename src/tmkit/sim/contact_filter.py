@@ -122,15 +122,16 @@ class ReleaseFilter:
 
     def _write(self) -> None:
         m = self.m
-        m.geom_contype[self._colliding] = 1
-        m.geom_conaffinity[self._colliding] = 1
-        excluded: dict[int, int] = {}
+        contype = np.where(self._colliding, 1, 0).astype(m.geom_contype.dtype)
+        conaffinity = contype.copy()
+        excluded = np.zeros(m.ngeom, dtype=np.int64)  # per geom: objects it ignores
         for name, hand in self._separating.items():
             bit = self._bits[name]
-            m.geom_contype[self._object_geoms[name]] = bit
-            m.geom_conaffinity[self._object_geoms[name]] = ALL & ~HAND_BIT
-            excluded[hand] = excluded.get(hand, 0) | bit
-        for hand, bits in excluded.items():
-            geoms = self.hand_geoms(hand)
-            m.geom_contype[geoms] = HAND_BIT
-            m.geom_conaffinity[geoms] = ALL & ~bits
+            contype[self._object_geoms[name]] = bit
+            conaffinity[self._object_geoms[name]] = ALL & ~HAND_BIT
+            excluded[self.hand_geoms(hand)] |= bit  # a geom may be in several hands
+        hands = excluded != 0
+        contype[hands] = HAND_BIT
+        conaffinity[hands] = ALL & ~excluded[hands]
+        m.geom_contype[:] = contype
+        m.geom_conaffinity[:] = conaffinity
