@@ -35,8 +35,9 @@ def graph() -> SceneGraph:
     return load_scene([SCENE], load_meshes=False)
 
 
-def start_sim(env: dict[str, str], log_dir: Path, cache: Path, *params: str,
-              files: bool = True) -> NodeProcess:  # fmt: skip
+def start_sim(
+    env: dict[str, str], log_dir: Path, cache: Path, *params: str, files: bool = True
+) -> NodeProcess:
     ros_args = ["-p", f"cache_dir:={cache}"]
     if files:
         ros_args += ["-p", f"scene_files:=['{SCENE}']"]
@@ -112,8 +113,14 @@ def step(probe: Probe, steps: int) -> Any:
     return response
 
 
-def test_paced_streams(node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path,
-                       probe: Probe, cache: Path, graph: SceneGraph) -> None:  # fmt: skip
+def test_paced_streams(
+    node_env: dict[str, str],
+    processes: list[NodeProcess],
+    tmp_path: Path,
+    probe: Probe,
+    cache: Path,
+    graph: SceneGraph,
+) -> None:
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from tf2_msgs.msg import TFMessage
@@ -151,8 +158,11 @@ def test_paced_streams(node_env: dict[str, str], processes: list[NodeProcess], t
     block = latest.transforms[0]
     assert block.header.frame_id == "world"
     expected = graph.T_world("block_a")[:3, 3]
-    got = (block.transform.translation.x, block.transform.translation.y,
-           block.transform.translation.z)  # fmt: skip
+    got = (
+        block.transform.translation.x,
+        block.transform.translation.y,
+        block.transform.translation.z,
+    )
     np.testing.assert_allclose(got, expected, atol=1e-3)
     probe.spin_until(lambda: len(status) > 5, 10, "status")
     last = status[-1]
@@ -162,9 +172,12 @@ def test_paced_streams(node_env: dict[str, str], processes: list[NodeProcess], t
 
 
 def test_lockstep_commands_render_and_reset(
-    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path, probe: Probe,
+    node_env: dict[str, str],
+    processes: list[NodeProcess],
+    tmp_path: Path,
+    probe: Probe,
     cache: Path,
-) -> None:  # fmt: skip
+) -> None:
     from sensor_msgs.msg import JointState
     from std_srvs.srv import Trigger
 
@@ -219,17 +232,26 @@ def test_lockstep_commands_render_and_reset(
     assert node.alive()
 
 
-def test_grasp_and_release_follow_the_scene_node(node_env: dict[str, str],
-                                                 processes: list[NodeProcess], tmp_path: Path,
-                                                 probe: Probe, cache: Path,
-                                                 graph: SceneGraph) -> None:  # fmt: skip
+def test_grasp_and_release_follow_the_scene_node(
+    node_env: dict[str, str],
+    processes: list[NodeProcess],
+    tmp_path: Path,
+    probe: Probe,
+    cache: Path,
+    graph: SceneGraph,
+) -> None:
     from sensor_msgs.msg import JointState
     from tf2_msgs.msg import TFMessage
 
     from tmkit_interfaces.srv import ApplyReparent
 
-    scene = start_node("tmkit_scene", "scene_node", node_env, tmp_path,
-                       ros_args=["-p", f"scene_files:=['{SCENE}']"])  # fmt: skip
+    scene = start_node(
+        "tmkit_scene",
+        "scene_node",
+        node_env,
+        tmp_path,
+        ros_args=["-p", f"scene_files:=['{SCENE}']"],
+    )
     processes.append(scene)
     states = probe.subscribe(JointState, "/joint_states")
     poses = probe.subscribe(TFMessage, "/sim/object_poses", depth=100)
@@ -250,8 +272,11 @@ def test_grasp_and_release_follow_the_scene_node(node_env: dict[str, str],
         return np.array([t.x, t.y, t.z]), graph.T_world("end_effector_grasp", q)
 
     def reparent(frame: str, parent: str) -> None:
-        answer = probe.call(ApplyReparent, "/scene/apply_reparent",
-                            ApplyReparent.Request(frame=frame, new_parent=parent))  # fmt: skip
+        answer = probe.call(
+            ApplyReparent,
+            "/scene/apply_reparent",
+            ApplyReparent.Request(frame=frame, new_parent=parent),
+        )
         assert answer.success, answer.reason
 
     start_block, _ = block_and_gripper()
@@ -291,10 +316,14 @@ def test_grasp_and_release_follow_the_scene_node(node_env: dict[str, str],
         (["lockstp:=true"], "unknown parameter 'lockstp'"),
     ],
 )
-def test_bad_parameters_exit_with_a_clear_message(node_env: dict[str, str],
-                                                  processes: list[NodeProcess], tmp_path: Path,
-                                                  cache: Path, params: list[str],
-                                                  message: str) -> None:  # fmt: skip
+def test_bad_parameters_exit_with_a_clear_message(
+    node_env: dict[str, str],
+    processes: list[NodeProcess],
+    tmp_path: Path,
+    cache: Path,
+    params: list[str],
+    message: str,
+) -> None:
     node = start_sim(node_env, tmp_path, cache, *params)
     processes.append(node)
     assert node.popen.wait(timeout=STARTUP_S) == 2
@@ -303,11 +332,34 @@ def test_bad_parameters_exit_with_a_clear_message(node_env: dict[str, str],
     assert "Traceback" not in log
 
 
-def test_no_scene_node_is_a_clear_exit(node_env: dict[str, str], processes: list[NodeProcess],
-                                       tmp_path: Path, cache: Path) -> None:  # fmt: skip
+def test_no_scene_node_is_a_clear_exit(
+    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path, cache: Path
+) -> None:
     node = start_sim(node_env, tmp_path, cache, "scene_timeout:=1.0", files=False)
     processes.append(node)
     assert node.popen.wait(timeout=STARTUP_S) == 2
     log = node.log()
     assert "no scene node answered /scene/get_scene within 1 s" in log
+    assert "Traceback" not in log
+
+
+def test_a_missing_mesh_is_a_clear_exit(
+    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path, cache: Path
+) -> None:
+    scene = tmp_path / "broken.robray"
+    scene.write_text(
+        'frame widget { translation [0, 0, 1]; geometry { mesh "widget.stl"; isa moveable; } }\n'
+    )
+    node = start_node(
+        "tmkit_sim",
+        "sim_node",
+        node_env,
+        tmp_path,
+        ros_args=["-p", f"scene_files:=['{scene}']", "-p", f"cache_dir:={cache}"],
+    )
+    processes.append(node)
+    assert node.popen.wait(timeout=STARTUP_S) == 2
+    log = node.log()
+    assert "cannot start the simulation" in log and "mesh file not found" in log
+    assert "widget.stl" in log and "broken.robray:1:" in log
     assert "Traceback" not in log

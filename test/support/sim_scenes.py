@@ -39,8 +39,14 @@ frame cone_marker { parent table; translation [0.4, 0.25, 0.01];
 """
 
 #: A pose of the Baxter's arms above the table, grippers down (rad).
-UNTUCKED = {"right_s1": -0.55, "right_e1": 0.75, "right_w1": 1.26,
-            "left_s1": -0.55, "left_e1": 0.75, "left_w1": 1.26}  # fmt: skip
+UNTUCKED = {
+    "right_s1": -0.55,
+    "right_e1": 0.75,
+    "right_w1": 1.26,
+    "left_s1": -0.55,
+    "left_e1": 0.75,
+    "left_w1": 1.26,
+}
 
 #: Gains for the gantry's prismatic joints (N/m, N·s/m).
 GANTRY_GAINS = ("* 4000 60",)

@@ -51,8 +51,10 @@ def test_mimic_joint_names_set_the_variable_they_follow(
     index = graph.variables.index["r_gripper_l_finger_joint"]
     assert targets[index] == pytest.approx(0.012) and velocities[index] == pytest.approx(-0.1)
     # the variable itself wins over its mimic, whatever the order
-    for names in (["r_gripper_r_finger_joint", "r_gripper_l_finger_joint"],
-                  ["r_gripper_l_finger_joint", "r_gripper_r_finger_joint"]):  # fmt: skip
+    for names in (
+        ["r_gripper_r_finger_joint", "r_gripper_l_finger_joint"],
+        ["r_gripper_l_finger_joint", "r_gripper_r_finger_joint"],
+    ):
         values = [-0.012, 0.005] if names[0].startswith("r_gripper_r") else [0.005, -0.012]
         decoder.apply(names, values, [], targets, velocities)
         assert targets[index] == pytest.approx(0.005)
@@ -79,9 +81,12 @@ def test_unknown_names_are_ignored_and_reported(decoder: CommandDecoder, graph: 
     ],
 )
 def test_bad_commands_are_refused_whole(
-    decoder: CommandDecoder, graph: SceneGraph, positions: list[float], velocities: list[float],
+    decoder: CommandDecoder,
+    graph: SceneGraph,
+    positions: list[float],
+    velocities: list[float],
     message: str,
-) -> None:  # fmt: skip
+) -> None:
     targets, velocities_out = buffers(graph)
     before = targets.copy(), velocities_out.copy()
     with pytest.raises(CommandError, match=message):
@@ -92,17 +97,35 @@ def test_bad_commands_are_refused_whole(
 
 def test_targets_beyond_the_limits_are_reported(decoder: CommandDecoder, graph: SceneGraph) -> None:
     targets, velocities = buffers(graph)
-    outcome = decoder.apply(["right_e1", "right_s0", "r_gripper_r_finger_joint"],
-                            [3.0, 0.0, 0.01], [], targets, velocities)  # fmt: skip
+    outcome = decoder.apply(
+        ["right_e1", "right_s0", "r_gripper_r_finger_joint"],
+        [3.0, 0.0, 0.01],
+        [],
+        targets,
+        velocities,
+    )
     # e1 ≤ 2.618; the mimic finger at +0.01 means the left finger at -0.01 (≥ 0 allowed)
     assert set(outcome.out_of_limits) == {"right_e1", "r_gripper_l_finger_joint"}
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.sampled_from(["right_s0", "left_e1", "head_pan", "l_gripper_r_finger_joint",
-                                 "nobody", "r_gripper_l_finger_joint"]),
-                min_size=0, max_size=8),
-       st.floats(-1.0, 1.0))  # fmt: skip
+@given(
+    st.lists(
+        st.sampled_from(
+            [
+                "right_s0",
+                "left_e1",
+                "head_pan",
+                "l_gripper_r_finger_joint",
+                "nobody",
+                "r_gripper_l_finger_joint",
+            ]
+        ),
+        min_size=0,
+        max_size=8,
+    ),
+    st.floats(-1.0, 1.0),
+)
 def test_any_name_list_resolves_consistently(names: list[str], value: float) -> None:
     graph = cached_graph()
     decoder = CommandDecoder(graph)

@@ -13,8 +13,12 @@ from tmkit.scene.transforms import from_translation_rpy
 from tmkit.sim.inertia import combine, tensor
 
 finite = st.floats(-1.0, 1.0)
-part = st.tuples(st.floats(0.01, 5.0), st.tuples(finite, finite, finite),
-                 st.tuples(finite, finite, finite), st.tuples(finite, finite, finite))  # fmt: skip
+part = st.tuples(
+    st.floats(0.01, 5.0),
+    st.tuples(finite, finite, finite),
+    st.tuples(finite, finite, finite),
+    st.tuples(finite, finite, finite),
+)
 
 
 def cloud(mass: float, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -37,9 +37,14 @@ def test_bodies_of_a_mixed_scene(tmp_path: Path) -> None:
     graph = load_scene([path], load_meshes=False)
     layout = plan_bodies(graph, "moveable", graph.variables.default())
     kinds = {b.name: b.kind for b in layout.bodies}
-    assert kinds == {"arm_base": BodyKind.STATIC, "joint1": BodyKind.LINK,
-                     "crate": BodyKind.OBJECT, "lid": BodyKind.LINK, "held": BodyKind.OBJECT,
-                     "free_joint": BodyKind.LINK}  # fmt: skip
+    assert kinds == {
+        "arm_base": BodyKind.STATIC,
+        "joint1": BodyKind.LINK,
+        "crate": BodyKind.OBJECT,
+        "lid": BodyKind.LINK,
+        "held": BodyKind.OBJECT,
+        "free_joint": BodyKind.LINK,
+    }
     assert layout.objects == ("held", "crate")  # scene order: parents first
     # the crate's lid moves but belongs to an object: no grasping with it
     assert layout.body("lid").parent == "crate" and not layout.body("lid").robot

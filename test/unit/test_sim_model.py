@@ -102,9 +102,13 @@ def test_servos_limits_and_gains(baxter: SimModel) -> None:
     joints = {j.name: j for j in baxter.tables.joints}
     assert set(joints) == {f.name for f in baxter.graph.frames() if f.joint is not None}
     assert len(joints) == 19 and m.nu == 19
-    for name, kp, kv, effort in [("right_s1", 800, 40, 50), ("left_e0", 600, 30, 50),
-                                 ("right_w1", 200, 8, 15), ("left_w2", 100, 4, 15),
-                                 ("r_gripper_r_finger_joint", 2000, 20, 20)]:  # fmt: skip
+    for name, kp, kv, effort in [
+        ("right_s1", 800, 40, 50),
+        ("left_e0", 600, 30, 50),
+        ("right_w1", 200, 8, 15),
+        ("left_w2", 100, 4, 15),
+        ("r_gripper_r_finger_joint", 2000, 20, 20),
+    ]:
         a = joints[name].actuator
         assert m.actuator_gainprm[a, 0] == kp and m.actuator_biasprm[a, 2] == -kv
         np.testing.assert_allclose(m.actuator_forcerange[a], [-effort, effort])
@@ -120,8 +124,11 @@ def test_servos_limits_and_gains(baxter: SimModel) -> None:
 def test_robot_masses_are_the_urdf_masses_with_gravity_compensation(baxter: SimModel) -> None:
     m, graph = baxter.mj_model, baxter.graph
     urdf_mass = sum(f.inertial.mass for f in graph.frames() if f.inertial is not None)
-    robot = [baxter.tables.bodies[b.name] for b in baxter.layout.bodies if b.robot or (
-        b.kind.value == "static" and b.name == "base")]  # fmt: skip
+    robot = [
+        baxter.tables.bodies[b.name]
+        for b in baxter.layout.bodies
+        if b.robot or (b.kind.value == "static" and b.name == "base")
+    ]
     assert sum(m.body_mass[robot]) == pytest.approx(urdf_mass, rel=1e-9)
     links = [baxter.tables.bodies[b.name] for b in baxter.layout.bodies if b.robot]
     assert np.all(m.body_gravcomp[links] == 1.0)
@@ -187,8 +194,12 @@ def test_second_build_uses_the_caches(baxter_graph: SceneGraph, tmp_path: Path) 
 
 def test_start_positions_and_their_errors(gantry: SimModel, cache: Path) -> None:
     graph = gantry.graph
-    model = build_model(graph, SimOptions(cache_dir=cache, start_positions=(("lift", -0.2),),
-                                          gains=parse_gains(GANTRY_GAINS)))  # fmt: skip
+    model = build_model(
+        graph,
+        SimOptions(
+            cache_dir=cache, start_positions=(("lift", -0.2),), gains=parse_gains(GANTRY_GAINS)
+        ),
+    )
     assert model.start["lift"] == -0.2
     lift = next(j for j in model.tables.joints if j.name == "lift")
     assert model.mj_model.key_qpos[0][lift.qpos] == -0.2

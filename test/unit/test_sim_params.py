@@ -30,17 +30,19 @@ def test_the_shipped_yaml_is_the_defaults() -> None:
 
 
 def test_maps_mode_and_lists() -> None:
-    settings = settings_of({
-        "mode": "lockstep",
-        "scene_files": ["a.robray", ""],
-        "object_offsets.block_a": [0.02, 0.0, 0.0],
-        "start_positions.right_s1": -0.5,
-        "start_positions.right_e1": 1,
-        "servo_gains": ["* 10 1"],
-        "seed": 3,
-        "cache_dir": "~/x",
-        "clock_rate": 100,
-    })  # fmt: skip
+    settings = settings_of(
+        {
+            "mode": "lockstep",
+            "scene_files": ["a.robray", ""],
+            "object_offsets.block_a": [0.02, 0.0, 0.0],
+            "start_positions.right_s1": -0.5,
+            "start_positions.right_e1": 1,
+            "servo_gains": ["* 10 1"],
+            "seed": 3,
+            "cache_dir": "~/x",
+            "clock_rate": 100,
+        }
+    )
     assert settings.lockstep and settings.scene_files == ("a.robray",)
     assert settings.options.object_offsets == (("block_a", (0.02, 0.0, 0.0)),)
     assert settings.options.start_positions == (("right_e1", 1.0), ("right_s1", -0.5))

@@ -65,8 +65,11 @@ def test_an_offset_for_an_unknown_object_lists_the_objects(graph: SceneGraph) ->
 
 
 def test_the_simulation_starts_objects_at_the_offsets(graph: SceneGraph, tmp_path: Path) -> None:
-    options = SimOptions(cache_dir=tmp_path, gains=parse_gains(GANTRY_GAINS),
-                         object_offsets=(("block_a", (0.02, 0.0, 0.0)),))  # fmt: skip
+    options = SimOptions(
+        cache_dir=tmp_path,
+        gains=parse_gains(GANTRY_GAINS),
+        object_offsets=(("block_a", (0.02, 0.0, 0.0)),),
+    )
     sim = Simulation(build_model(graph, options))
     believed = graph.T_world("block_a")[:3, 3]
     np.testing.assert_allclose(sim.frame_pose("block_a")[:3, 3], believed + np.array([0.02, 0, 0]))

@@ -61,8 +61,9 @@ def test_holds_its_pose_under_gravity_without_commands(baxter: SimModel) -> None
 
 def test_an_untucked_pose_is_held_too(baxter: SimModel, cache: Path) -> None:
     pose = UNTUCKED
-    model = build_model(baxter.graph, SimOptions(cache_dir=cache,
-                                                 start_positions=tuple(pose.items())))  # fmt: skip
+    model = build_model(
+        baxter.graph, SimOptions(cache_dir=cache, start_positions=tuple(pose.items()))
+    )
     sim = Simulation(model)
     start, _, _ = joints(sim)
     index = {n: i for i, n in enumerate(sim.joint_names)}
@@ -119,8 +120,9 @@ def test_velocity_feedforward_reduces_the_tracking_lag(baxter: SimModel) -> None
     assert errors[1] < 0.5 * errors[0]
 
 
-def lerp_targets(sim: Simulation, start: np.ndarray, goal: np.ndarray, steps: int,
-                 check: object = None) -> None:  # fmt: skip
+def lerp_targets(
+    sim: Simulation, start: np.ndarray, goal: np.ndarray, steps: int, check: object = None
+) -> None:
     for k in range(1, steps + 1):
         sim.set_targets(start + (goal - start) * (k / steps))
         sim.step(1)

@@ -120,34 +120,58 @@ class SimNode(Node):
         objects_pub = self.create_publisher(TFMessage, "/sim/object_poses", STREAM)
         self.status_pub = self.create_publisher(SimulationStatus, "/sim/status", STREAM)
         outputs = RosOutputs(
-            joints_pub, clock_pub, objects_pub, self.sim.joint_names, self.sim.object_names,
+            joints_pub,
+            clock_pub,
+            objects_pub,
+            self.sim.joint_names,
+            self.sim.object_names,
             self.root,
-        )  # fmt: skip
+        )
         s = self.settings
         rates = Rates(
             s.every(s.joint_state_rate), s.every(s.clock_rate), s.every(s.object_pose_rate)
         )
         self.runner = SimRunner(
-            self.sim, outputs, self.get_logger(), rates, s.lockstep, s.real_time_factor,
+            self.sim,
+            outputs,
+            self.get_logger(),
+            rates,
+            s.lockstep,
+            s.real_time_factor,
             s.lockstep_command_timeout,
-        )  # fmt: skip
+        )
         self.renderer = RenderWorker(model, s.render_shadows)
         self.meter = RateMeter(window=1.0)
         inputs = MutuallyExclusiveCallbackGroup()
-        self.create_subscription(JointState, "/joint_commands", self.on_command, STREAM,
-                                 callback_group=inputs)  # fmt: skip
-        self.create_subscription(ReparentEvent, "/scene/reparent", self.on_reparent, EVENTS,
-                                 callback_group=inputs)  # fmt: skip
-        self.create_subscription(SceneGraphMsg, "/scene/graph", self.on_scene_graph, LATCHED,
-                                 callback_group=inputs)  # fmt: skip
-        self.create_service(Trigger, "/sim/reset", self.on_reset,
-                            callback_group=MutuallyExclusiveCallbackGroup())  # fmt: skip
-        self.create_service(StepSimulation, "/sim/step", self.on_step,
-                            callback_group=MutuallyExclusiveCallbackGroup())  # fmt: skip
-        self.create_service(RenderImage, "/sim/render", self.on_render,
-                            callback_group=MutuallyExclusiveCallbackGroup())  # fmt: skip
-        self.create_timer(1.0 / s.status_rate, self.publish_status,
-                          callback_group=MutuallyExclusiveCallbackGroup())  # fmt: skip
+        self.create_subscription(
+            JointState, "/joint_commands", self.on_command, STREAM, callback_group=inputs
+        )
+        self.create_subscription(
+            ReparentEvent, "/scene/reparent", self.on_reparent, EVENTS, callback_group=inputs
+        )
+        self.create_subscription(
+            SceneGraphMsg, "/scene/graph", self.on_scene_graph, LATCHED, callback_group=inputs
+        )
+        self.create_service(
+            Trigger, "/sim/reset", self.on_reset, callback_group=MutuallyExclusiveCallbackGroup()
+        )
+        self.create_service(
+            StepSimulation,
+            "/sim/step",
+            self.on_step,
+            callback_group=MutuallyExclusiveCallbackGroup(),
+        )
+        self.create_service(
+            RenderImage,
+            "/sim/render",
+            self.on_render,
+            callback_group=MutuallyExclusiveCallbackGroup(),
+        )
+        self.create_timer(
+            1.0 / s.status_rate,
+            self.publish_status,
+            callback_group=MutuallyExclusiveCallbackGroup(),
+        )
         self._logged: dict[str, float] = {}
         self.runner.start()
         report = model.report

@@ -105,8 +105,9 @@ class ReleaseFilter:
             clear = True
             for g1 in self._object_geoms[name]:
                 for g2 in self.hand_geoms(hand):
-                    distance = mujoco.mj_geomDistance(self.m, d, int(g1), int(g2),
-                                                      self.clearance, None)  # fmt: skip
+                    distance = mujoco.mj_geomDistance(
+                        self.m, d, int(g1), int(g2), self.clearance, None
+                    )
                     if distance < self.clearance:
                         clear = False
                         break
