@@ -83,3 +83,49 @@ class ServoPlant:
         a = w * w * (q_command - self.q) + 2.0 * w * (v_command - self.v)
         self.v += a * self.dt
         self.q += self.v * self.dt
+
+
+def grasp_configuration() -> np.ndarray:
+    """Arm values (7,) where the test arm's hand is over the table, to grasp there."""
+    return np.array([0.1, 0.9, 0.0, 1.0, 0.0, 0.9, 0.0])
+
+
+class BlockWorld:
+    """The block as a real one would behave: it sits where it is until a closing
+    gripper holds it (its centre within ``capture`` of the grasp frame ``ee``); then it
+    moves with the hand, and the fingers stop on it (``contact`` m short of closed);
+    an opening gripper lets it go. Poses are T_world_block (4×4)."""
+
+    def __init__(
+        self,
+        graph: SceneGraph,
+        T_world_block: np.ndarray,
+        capture: float = 0.008,
+        contact: float = 0.005,
+    ) -> None:
+        from tmkit.scene.kinematics import KinematicModel
+
+        self.graph = graph
+        self.model = KinematicModel(graph)
+        self.T_world_block = np.array(T_world_block, dtype=np.float64)
+        self.capture, self.contact = capture, contact
+        self.finger = graph.variables.index_of(FINGER)
+        self.held: np.ndarray | None = None  # T_ee_block while held
+
+    def ee(self, q: np.ndarray) -> np.ndarray:
+        return self.model.T_world("ee", q)
+
+    def update(self, plant: ServoPlant, finger_command: float) -> None:
+        q = plant.q
+        T_world_ee = self.ee(q)
+        closing = q[self.finger] < 0.014
+        near = np.linalg.norm(self.T_world_block[:3, 3] - T_world_ee[:3, 3]) < self.capture
+        if self.held is None and closing and near:
+            self.held = np.linalg.inv(T_world_ee) @ self.T_world_block
+        if self.held is not None:
+            if q[self.finger] < self.contact:  # the fingers stop on the block
+                q[self.finger], plant.v[self.finger] = self.contact, 0.0
+            if finger_command > q[self.finger] + 0.001:
+                self.held = None  # opening: let go
+            else:
+                self.T_world_block = T_world_ee @ self.held

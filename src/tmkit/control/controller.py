@@ -134,9 +134,13 @@ class Controller:
         np.copyto(self.status.reference, self._input.q_ref)
         self._initialized = True
 
-    def tick(self, now: float, dt: float, q: FloatArray, state_age: float) -> Command:
-        """One tick at ``now`` (s, the loop's clock) for a command ``dt`` s ahead, given
-        the measured positions ``q`` that are ``state_age`` s old."""
+    def tick(
+        self, now: float, dt: float, q: FloatArray, state_age: float, lead: float | None = None
+    ) -> Command:
+        """One tick at ``now`` (s, the loop's clock) given the measured positions ``q``
+        that are ``state_age`` s old: the command for ``now + lead`` (default ``dt``),
+        ``dt`` after the previous command's time (the time the tracker integrates:
+        a late tick may move the command farther)."""
         if not self._initialized:
             raise ControlError("the controller ticks before its first joint state")
         status, inp = self.status, self._input
@@ -145,7 +149,7 @@ class Controller:
         self._check_state(state_age)
         segment = self._segment
         if segment is not None:
-            t = now + dt - self._t0
+            t = now + (dt if lead is None else lead) - self._t0
             motion = segment.motion
             motion.evaluate(t, inp.q_ref, inp.v_ref)
             progress = motion.progress(t)
