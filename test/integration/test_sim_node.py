@@ -169,6 +169,8 @@ def test_paced_streams(
     assert not last.lockstep and last.timestep == pytest.approx(0.001)
     assert 0.5 < last.real_time_factor < 1.2 and last.steps > 1000
     assert node.alive()
+    assert node.stop() == 0  # SIGINT: a clean stop, nothing published into a dead context
+    assert "ERROR" not in node.log_path.read_text()
 
 
 def test_lockstep_commands_render_and_reset(

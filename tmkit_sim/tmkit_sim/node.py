@@ -47,7 +47,9 @@ import array
 import functools
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -57,6 +59,7 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -322,8 +325,13 @@ def main(argv: list[str] | None = None) -> int:
     # Offscreen rendering on the CPU; set before MuJoCo is first imported.
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("MESA_SHADER_CACHE_DISABLE", "true")
-    rclpy.init(args=argv)
+    # Our own signal handling: on SIGINT/SIGTERM the simulation thread stops publishing
+    # before the ROS context goes away (rclpy's handler would shut it down under it).
+    # While starting, Ctrl-C is Python's KeyboardInterrupt.
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
     node: SimNode | None = None
+    executor: MultiThreadedExecutor | None = None
     logger = rclpy.logging.get_logger("sim")
     try:
         try:
@@ -336,12 +344,18 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_BAD_START
         executor = MultiThreadedExecutor(num_threads=4)
         executor.add_node(node)
-        executor.spin()
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, lambda *_: stop.set())
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
             node.close()
+        if executor is not None:
+            executor.shutdown(timeout_sec=5.0)
+        if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return EXIT_OK

@@ -151,6 +151,7 @@ class SimRunner:
         self._poses = np.zeros((len(sim.object_names), 7))
         self._published_count = 0
         self._unstable_seen = 0
+        self._started = False
 
     # ------------------------------------------------------------ other threads
     @property
@@ -176,17 +177,25 @@ class SimRunner:
 
     # ------------------------------------------------------------ the thread
     def _run(self) -> None:
-        self._publish(force=True)
+        last_error, backoff = "", 0.01
         while not self._stop.is_set():
             try:
+                if not self._started:
+                    self._publish(force=True)
+                    self._started = True
                 if self.lockstep:
                     self._serve(block=True)
                 else:
                     self._serve(block=False)
                     self._paced_steps()
+                last_error, backoff = "", 0.01
             except Exception as error:  # never let the thread die: report and go on
-                self.log.error(f"simulation thread: {type(error).__name__}: {error}")
-                time.sleep(0.01)
+                text = f"simulation thread: {type(error).__name__}: {error}"
+                if text != last_error:  # once per distinct error, not at 1 kHz
+                    self.log.error(text)
+                    last_error = text
+                self._stop.wait(backoff)
+                backoff = min(1.0, backoff * 2)
 
     def _paced_steps(self) -> None:
         now = self.clock()
