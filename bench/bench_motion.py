@@ -40,8 +40,6 @@ FINGERS = (
     "r_gripper_r_finger",
     "r_gripper_r_finger_tip",
 )
-#: Planners whose time is the whole timeout (optimizing to the end).
-ANYTIME = {"AORRTC"}
 
 
 def top_grasp(position: np.ndarray) -> np.ndarray:
@@ -157,7 +155,7 @@ def main() -> int:
     for problem, graph, start in (("open", scene, q0), ("walled", walled, start_walled)):
         for name in names:
             totals, planning, solved = [], [], 0
-            timeout = 1.0 if name in ANYTIME else 5.0
+            timeout = 5.0
             for seed in range(1, seeds + 1):
                 settings = MotionSettings(planner=name, seed=seed, timeout=timeout)
                 began = time.perf_counter()

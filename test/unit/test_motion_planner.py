@@ -14,6 +14,7 @@ import pytest
 from test_motion_fixtures import ARM, baxter_scene, box_frame, planar_arm, top_grasp
 
 from tmkit.motion import (
+    PLANNER_NAMES,
     CancelToken,
     MotionCancelledError,
     MotionError,
@@ -135,7 +136,7 @@ def impossible(planner: MotionPlanner, token: CancelToken, settings: MotionSetti
     )
 
 
-@pytest.mark.parametrize("name", ["RRTConnect", "PRM", "KPIECE1", "SBL", "LazyPRM"])
+@pytest.mark.parametrize("name", PLANNER_NAMES)
 def test_cancel_stops_planning_within_100_ms(planner: MotionPlanner, name: str) -> None:
     token = CancelToken()
     cancelled_at: list[float] = []

@@ -22,9 +22,6 @@ from tmkit.motion.planners.registry import THREADED
 from tmkit.motion.planners.sbl import SBL
 from tmkit.motion.space import make_space, path_values, resolution_fraction, seed_ompl, to_state
 
-#: Optimizing planners that use the whole time whatever the settings say.
-ANYTIME = {"AORRTC"}
-
 
 def wall_free(state) -> bool:
     """The plane [-1, 1]² less a wall at x = 0 with a gap at 0.3 < y < 0.4."""
@@ -77,7 +74,7 @@ def test_the_names_are_ompls_and_ours() -> None:
 
 @pytest.mark.parametrize("name", PLANNER_NAMES)
 def test_every_planner_passes_the_gap_in_the_wall(name: str) -> None:
-    path, values, _ = wall_problem(name, 1, timeout=1.0 if name in ANYTIME else 10.0)
+    path, values, _ = wall_problem(name, 1)
     assert path.check()  # every state and motion valid at the resolution
     np.testing.assert_allclose(values[0], [-0.8, -0.8])
     np.testing.assert_allclose(values[-1], [0.8, -0.8], atol=1e-9)
@@ -88,7 +85,7 @@ def test_every_planner_passes_the_gap_in_the_wall(name: str) -> None:
         assert 0.3 < a[1] + t * (b[1] - a[1]) < 0.4
 
 
-@pytest.mark.parametrize("name", [n for n in PLANNER_NAMES if n not in THREADED | ANYTIME])
+@pytest.mark.parametrize("name", [n for n in PLANNER_NAMES if n not in THREADED])
 def test_a_planner_repeats_its_path_with_the_seed(name: str) -> None:
     first = wall_problem(name, 7)[1]
     again = wall_problem(name, 7)[1]
@@ -99,7 +96,7 @@ def test_a_planner_repeats_its_path_with_the_seed(name: str) -> None:
 def test_every_planner_moves_the_planar_arm_around_a_post(name: str) -> None:
     scene = planar_arm([("post", (0.5, 0.25, 0.0), (0.1, 0.1, 0.2))])
     start = scene.variables.configuration([0.0, 0.0, 0.0])
-    settings = MotionSettings(planner=name, timeout=1.0 if name in ANYTIME else 10.0)
+    settings = MotionSettings(planner=name, timeout=10.0)
     planner = MotionPlanner(settings)
     result = planner.plan_to_configuration(scene, start, "world", "tip", [1.2, -0.3, 0.2])
     np.testing.assert_allclose(result.segment.end, [1.2, -0.3, 0.2], atol=1e-9)

@@ -4,17 +4,22 @@ Two kinds, said plainly because they behave differently:
 
 * **OMPL's C++ planners**, from the ``ompl`` wheel's bindings (``ompl.geometric``):
   RRTConnect (the default), RRT, RRTstar, PRM, PRMstar, KPIECE1, BKPIECE1, LBKPIECE1,
-  BITstar, FMT, BFMT, InformedRRTstar, SORRTstar, AORRTC.
+  BITstar, FMT, BFMT, InformedRRTstar, SORRTstar. (The wheel also binds AORRTC; it is
+  left out: on the Baxter it kept running long past its termination condition, so it
+  could be neither timed out nor cancelled.)
 * **Ours**, written in Python as subclasses of OMPL's ``ompl.base.Planner`` (its state
   space, samplers, ``SpaceInformation.checkMotion``/``distance``, the termination
   condition, ``PathGeometric``): BiTRRT, LazyPRM, EST, SBL. The wheel's libompl has
   these too, but its bindings do not expose them (and it ships no headers to bind them).
   They follow the published algorithms; see each module's docstring for the paper.
 
-Optimizing planners (RRTstar, PRMstar, BITstar, InformedRRTstar, SORRTstar, AORRTC) stop
-at their first solution unless the settings ask to optimize; AORRTC ignores that and
-uses the whole time. PRM and PRMstar grow their roadmap in a second thread inside OMPL,
-so their paths are not reproducible from the seed; every other planner's are.
+Optimizing planners (RRTstar, PRMstar, BITstar, InformedRRTstar, SORRTstar) stop at
+their first solution unless the settings ask to optimize. PRM and PRMstar search their
+roadmap in a second thread inside OMPL, so their paths are not reproducible from the
+seed (every other planner's are), and they get one goal state only: OMPL's second thread
+adds any further goal states to the roadmap, which runs the Python validity checker
+while holding the roadmap's lock, and the solving thread holds the GIL while it waits
+for that lock (a deadlock, seen).
 """
 
 from __future__ import annotations
@@ -39,7 +44,6 @@ OMPL_PLANNERS: tuple[str, ...] = (
     "BFMT",
     "InformedRRTstar",
     "SORRTstar",
-    "AORRTC",
 )
 OUR_PLANNERS: tuple[str, ...] = ("BiTRRT", "LazyPRM", "EST", "SBL")
 PLANNER_NAMES: tuple[str, ...] = OMPL_PLANNERS + OUR_PLANNERS
@@ -55,7 +59,6 @@ _RANGED = frozenset(
         "LBKPIECE1",
         "InformedRRTstar",
         "SORRTstar",
-        "AORRTC",
     }
 )
 #: Planners that grow threads inside OMPL (not reproducible from the seed).
