@@ -17,6 +17,8 @@ setup(
     description="The control node.",
     license="BSD-3-Clause",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": [
+            "control_node = tmkit_control.node:main",
+        ],
     },
 )

@@ -16,3 +16,5 @@ uint64 cycles                        # loop cycles in the window
 uint64 overruns                      # cycles whose period exceeded the target by more than 10 %
 uint64 total_cycles                  # cycles since the controller started
 uint64 total_overruns                # overruns since the controller started
+string scheduling                    # how the loop thread is scheduled, e.g. "SCHED_FIFO 80", or
+                                     # "SCHED_OTHER (...)" when real-time priority was refused

@@ -1,0 +1,44 @@
+# Parameters of the control node (tmkit_control control_node): the 1 kHz tracking loop,
+# its QP correction layer, plan execution and FollowJointTrajectory.
+control:
+  ros__parameters:
+    rate: 1000.0                 # loop rate, Hz
+    # Scene: empty = ask the scene node (/scene/get_scene, waiting up to scene_timeout s);
+    # or the same sources the scene node loads.
+    scene_files: [""]
+    package_dirs: [""]
+    scene_timeout: 30.0
+    joints: [""]                 # controlled joints; empty = every variable of the scene
+    # One gripper per end effector: the frame a grasped object hangs under, the finger
+    # joint that closes it, and its open / closed positions (empty = the joint's upper /
+    # lower limit), finger speed (m/s).
+    end_effectors: ["end_effector_grasp", "left_end_effector_grasp"]
+    gripper_joints: ["r_gripper_l_finger_joint", "l_gripper_l_finger_joint"]
+    gripper_speed: 0.05
+    acceleration_limit: 8.0      # rad/s² (m/s²) for every joint (URDF has none)
+    velocity_scale: 1.0          # fraction of the URDF velocity limits used
+    speed_scale: 1.0             # timing of untimed plan motions, fraction of the limits
+    state_timeout: 0.020         # s without a joint state before holding (a fault)
+    # Default tolerances (a goal's own values win; 0 there means these).
+    start_tolerance: 0.05        # rad: plan start vs measured
+    path_tolerance: 0.1          # rad: tracking error while moving
+    goal_tolerance: 0.01         # rad: at the end of a motion
+    goal_time_tolerance: 1.0     # s after a motion's end to come within goal_tolerance
+    # The correction QP: workspace gain (1/s), weights of the workspace rows relative to
+    # the joint term (per (m/s)², per (rad/s)²), regularization λ.
+    workspace_gain: 20.0
+    position_weight: 100.0
+    orientation_weight: 10.0
+    regularization: 0.0001
+    correction_limit: 0.05       # m: objects farther than this from the plan are not grasped
+    correction_ramp: 0.8         # fraction of an approach over which the correction blends in
+    grasp_tolerance: 0.01        # m: object in the hand vs where the plan holds it
+    drop_tolerance: 0.02         # m: a held object drifting this far has slipped
+    # The loop thread: busy-wait before each deadline (s), SCHED_FIFO priority (0 = do not
+    # ask; refused silently where not permitted), the interpreter's switch interval (s).
+    busy_wait: 0.00005
+    realtime_priority: 80
+    switch_interval: 0.0001
+    state_rate: 50.0             # /control/state, Hz
+    statistics_period: 1.0       # /control/statistics window, s
+    object_poses_topic: /sim/object_poses

@@ -1,0 +1,225 @@
+"""The Execute action (/control/execute): runs a task–motion plan with its grasps.
+
+The goal is checked as soon as it runs, before anything moves (against the scene,
+the joint limits and the measured state): an invalid plan ends at once, aborted with
+the result code and the reason in ``error_string`` (an action's goal response has no
+room for a reason; the result has). While a plan runs, other goals are rejected.
+The plan itself runs in :class:`~tmkit.control.execution.PlanExecution`, driven here at
+~100 Hz with the loop's status and the measurements; feedback goes out at ~20 Hz.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+
+from tmkit.control.codes import ResultCode
+from tmkit.control.errors import GoalRejectedError
+from tmkit.control.execution import (
+    CallReparent,
+    ExecutionSettings,
+    Finish,
+    PlanExecution,
+    RunSegment,
+    StopMotion,
+)
+from tmkit.control.motion import Timing
+from tmkit.control.program import CompileSettings, compile_plan
+from tmkit_control.convert import plan_of, seconds
+from tmkit_interfaces.action import Execute
+from tmkit_interfaces.srv import ApplyReparent
+
+if TYPE_CHECKING:
+    from tmkit_control.node import ControlNode
+
+ADVANCE_PERIOD = 0.01  # s between steps of the state machine
+FEEDBACK_PERIOD = 0.05  # s between feedback messages
+
+
+class NodeSensing:
+    """The machine's view of the world, from the node's latest measurements."""
+
+    def __init__(self, node: ControlNode) -> None:
+        self.node = node
+        self._finger_index = [node.joints.index_of(g.joint) for g in node.grippers.grippers]
+
+    def finger(self, gripper: int) -> tuple[float, float]:
+        q, v = self.node.measured()
+        k = self._finger_index[gripper]
+        return float(q[k]), float(v[k])
+
+    def end_effector_pose(self, gripper: int) -> np.ndarray:
+        q, _ = self.node.measured()
+        frame = self.node.grippers[gripper].end_effector
+        return self.node.kinematics.T_world(frame, self.node.scene_vector(q))
+
+    def object_pose(self, frame: str) -> np.ndarray | None:
+        return self.node.objects.pose(frame)
+
+
+class ExecuteServer:
+    def __init__(self, node: ControlNode) -> None:
+        self.node = node
+        self.sensing = NodeSensing(node)
+        self.server = ActionServer(
+            node,
+            Execute,
+            "/control/execute",
+            self.execute,
+            goal_callback=self.on_goal,
+            cancel_callback=lambda _handle: CancelResponse.ACCEPT,
+            callback_group=node.actions,
+        )
+
+    def on_goal(self, _goal: Any) -> GoalResponse:
+        if self.node.slot.busy_with_plan():
+            self.node.get_logger().warning("Execute goal rejected: a plan is running")
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    def execute(self, handle: Any) -> Execute.Result:
+        node = self.node
+        started = time.monotonic()
+        result = Execute.Result()
+        token = node.slot.claim("execute")
+        if token is None:
+            return self._end(handle, result, ResultCode.INVALID_GOAL, "a plan is running", started)
+        try:
+            try:
+                machine = self._prepare(handle.request)
+            except GoalRejectedError as error:
+                node.get_logger().warning(f"Execute goal rejected: {error}")
+                return self._end(handle, result, error.code, str(error), started)
+            node.get_logger().info(
+                f"executing a plan of {machine.program.step_count} steps, "
+                f"{len(machine.program.items)} segments"
+            )
+            finish = self._run(handle, machine)
+            progress = machine.progress()
+            result.steps_completed = progress.steps_completed
+            result.max_tracking_error = progress.max_tracking_error
+            result.max_workspace_error = progress.max_workspace_error
+            for frame, error in machine.placements:
+                node.get_logger().info(f"placed {frame} {error * 1000:.1f} mm from its plan pose")
+            return self._end(handle, result, finish.code, finish.message, started)
+        finally:
+            node.slot.release(token)
+
+    def _prepare(self, goal: Any) -> PlanExecution:
+        node, p = self.node, self.node.params
+        if not node.controller.initialized:
+            raise GoalRejectedError(
+                "no joint state yet: the controller does not know where the robot is",
+                ResultCode.STATE_LOST,
+            )
+        plan = plan_of(goal.plan)
+        graph = node.current_scene()
+        measured, _ = node.measured()
+        program = compile_plan(
+            plan,
+            node.joints,
+            graph,
+            node.grippers,
+            measured,
+            CompileSettings(
+                start_tolerance=goal.start_tolerance or p.start_tolerance,
+                timing=Timing(p.speed_scale),
+            ),
+        )
+        settings = ExecutionSettings(
+            path_tolerance=goal.path_tolerance or p.path_tolerance,
+            goal_tolerance=goal.goal_tolerance or p.goal_tolerance,
+            goal_time=seconds(goal.goal_time_tolerance) or p.goal_time_tolerance,
+            correct=not goal.disable_correction,
+            correction_limit=p.correction_limit,
+            correction_ramp=p.correction_ramp,
+            grasp_tolerance=p.grasp_tolerance,
+            drop_tolerance=p.drop_tolerance,
+        )
+        names = [g.end_effector for g in node.grippers.grippers]
+        first = node.next_tags(len(program.items) + 1)
+        return PlanExecution(program, node.joints, names, settings, first_tag=first)
+
+    def _run(self, handle: Any, machine: PlanExecution) -> Finish:
+        node = self.node
+        controller = node.controller
+        last_feedback = 0.0
+        canceled = False
+        while True:
+            now = time.monotonic()
+            directives = []
+            if handle.is_cancel_requested and not canceled:
+                canceled = True
+                directives += machine.cancel()
+            directives += machine.advance(now, controller.status, self.sensing)
+            for directive in directives:
+                if isinstance(directive, RunSegment):
+                    controller.submit(directive.segment)
+                elif isinstance(directive, StopMotion):
+                    controller.request_stop()
+                elif isinstance(directive, CallReparent):
+                    self._reparent(machine, directive)
+                elif isinstance(directive, Finish):
+                    return directive
+            if machine.finished is not None:
+                return machine.finished
+            if now - last_feedback >= FEEDBACK_PERIOD:
+                last_feedback = now
+                handle.publish_feedback(self._feedback(machine))
+            time.sleep(ADVANCE_PERIOD)
+
+    def _reparent(self, machine: PlanExecution, directive: CallReparent) -> None:
+        node = self.node
+        client = node.apply_reparent
+        if not client.service_is_ready():
+            machine.reparent_answered(
+                False, "the scene node's /scene/apply_reparent is not available"
+            )
+            return
+        request = ApplyReparent.Request(frame=directive.frame, new_parent=directive.new_parent)
+        future = client.call_async(request)
+
+        def done(f: Any) -> None:
+            try:
+                response = f.result()
+            except Exception as error:  # a failed call is a refused reparent
+                machine.reparent_answered(False, repr(error))
+                return
+            if response.success:
+                node.note_reparent(directive.frame, directive.new_parent)
+            machine.reparent_answered(bool(response.success), str(response.reason))
+
+        future.add_done_callback(done)
+
+    def _feedback(self, machine: PlanExecution) -> Execute.Feedback:
+        status = self.node.controller.status
+        progress = machine.progress()
+        feedback = Execute.Feedback()
+        feedback.step = progress.step
+        feedback.step_count = machine.program.step_count
+        feedback.action = progress.action
+        feedback.segment = progress.segment
+        feedback.tracking_error = float(status.tracking_error)
+        feedback.workspace_error = float(self.node.controller.tracker.command.workspace_error_norm)
+        feedback.segment_progress = float(status.progress)
+        return feedback
+
+    def _end(
+        self, handle: Any, result: Execute.Result, code: ResultCode, message: str, started: float
+    ) -> Execute.Result:
+        result.error_code = int(code)
+        result.error_string = message
+        result.duration = time.monotonic() - started
+        if code is ResultCode.SUCCESSFUL:
+            handle.succeed()
+            self.node.get_logger().info(f"plan executed in {result.duration:.2f} s")
+        elif code is ResultCode.CANCELED:
+            handle.canceled()
+            self.node.get_logger().info("plan canceled: holding")
+        else:
+            handle.abort()
+            self.node.get_logger().warning(f"plan aborted ({code.name}): {message}")
+        return result

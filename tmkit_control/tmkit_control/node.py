@@ -1,0 +1,406 @@
+"""The control node: the 1 kHz trajectory-tracking loop with its QP correction layer,
+serving plan execution (/control/execute) and FollowJointTrajectory
+(/control/follow_joint_trajectory).
+
+Parameters (see config/control_node.yaml): ``rate`` (Hz), ``scene_files`` (empty:
+the scene node's /scene/get_scene), ``package_dirs``, ``joints`` (empty: every
+variable of the scene), ``end_effectors``, ``gripper_joints``, ``gripper_open``,
+``gripper_closed``, ``gripper_speed``, ``acceleration_limit``, ``velocity_scale``,
+``state_timeout``, the default tolerances, the workspace term's gain and weights,
+the grasp checks, ``busy_wait``, ``realtime_priority``, ``state_rate``,
+``statistics_period``, ``object_poses_topic``.
+
+Topics: subscribes /joint_states and the object poses; publishes /joint_commands
+(sensor_msgs/JointState: position, velocity as feedforward) every tick from a
+publisher thread, /control/state (ControllerState) at ``state_rate`` and
+/control/statistics (LoopStatistics) every ``statistics_period``. Clients:
+/scene/get_scene, /scene/apply_reparent.
+"""
+
+from __future__ import annotations
+
+import gc
+import itertools
+import signal
+import sys
+import threading
+import time
+
+import numpy as np
+import rclpy
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import JointState
+from tf2_msgs.msg import TFMessage
+
+from tmkit.control.controller import Controller, ControllerSettings, SegmentState
+from tmkit.control.errors import ControlError
+from tmkit.control.grippers import Gripper, GripperSet
+from tmkit.control.joints import JointSet
+from tmkit.control.qp import QPSettings
+from tmkit.control.statistics import LoopStatistics
+from tmkit.control.tracker import Tracker, TrackerSettings
+from tmkit.errors import TmkitError
+from tmkit.scene.graph import SceneGraph
+from tmkit.scene.kinematics import KinematicModel
+from tmkit_control.cdr import JointStateBytes
+from tmkit_control.command_output import CommandOutput
+from tmkit_control.convert import point_msg, statistics_msg
+from tmkit_control.goals import GoalSlot
+from tmkit_control.objects import ObjectPoses
+from tmkit_control.parameters import ControlParameters, declare_and_read
+from tmkit_control.realtime import ArrivalLoop, WallClockLoop
+from tmkit_control.state_input import JointStateInput
+from tmkit_interfaces.msg import ControllerState
+from tmkit_interfaces.msg import LoopStatistics as LoopStatisticsMsg
+from tmkit_interfaces.srv import ApplyReparent, GetScene
+
+EXIT_OK = 0
+EXIT_BAD_PARAMETERS = 2
+EXIT_FAILED = 1
+
+SENSOR = QoSProfile(
+    depth=5, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT
+)
+COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+STATE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class ControlNode(Node):
+    def __init__(self) -> None:
+        super().__init__("control")
+        self.params: ControlParameters = declare_and_read(self)
+        p = self.params
+        self.actions = ReentrantCallbackGroup()
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        # The 1 kHz traffic has its own node, spun by an events executor on its own
+        # thread (far less interpreter time per message than the waitset executors);
+        # the actions, whose callbacks block for a goal's duration, stay on this one.
+        self.io = rclpy.create_node(
+            "control_io",
+            context=self.context,
+            parameter_overrides=[Parameter("use_sim_time", value=self.sim_time)],
+        )
+        self.get_scene = self.create_client(
+            GetScene, "/scene/get_scene", callback_group=self.actions
+        )
+        self.apply_reparent = self.create_client(
+            ApplyReparent, "/scene/apply_reparent", callback_group=self.actions
+        )
+        self.graph = self._load_scene()
+        self.joints = JointSet.from_graph(
+            self.graph,
+            acceleration=p.acceleration_limit,
+            velocity_scale=p.velocity_scale,
+            names=p.joints or None,
+        )
+        self.grippers = GripperSet(self._grippers(), self.graph)
+        tracker = Tracker(
+            self.joints,
+            self.graph,
+            [g.end_effector for g in self.grippers.grippers],
+            TrackerSettings(
+                workspace_gain=p.workspace_gain,
+                position_weight=p.position_weight,
+                orientation_weight=p.orientation_weight,
+                qp=QPSettings(regularization=p.regularization),
+            ),
+        )
+        self.controller = Controller(tracker, ControllerSettings(state_timeout=p.state_timeout))
+        self.kinematics = KinematicModel(self.graph)
+        self._scene_indices = np.array(
+            [
+                self.joints.index_of(n) if n in self.joints else -1
+                for n in self.graph.variables.names
+            ]
+        )
+        self._scene_defaults = self.graph.variables.default().vector.copy()
+        n = len(self.joints)
+        self.state = JointStateInput(self.joints.names)
+        self.objects = ObjectPoses(self.graph.root)
+        self.slot = GoalSlot()
+        self._tags = itertools.count(1)
+        self._tag_lock = threading.Lock()
+        self._q = np.zeros(n)  # the loop's copy of the measured state
+        period = 1.0 / p.rate
+        capacity = int(max(p.statistics_period, 1.0) / period * 1.5) + 64
+        self.statistics = LoopStatistics(period, capacity)
+        io = self.io
+        self.command_pub = io.create_publisher(JointState, "/joint_commands", COMMANDS)
+        self._command_bytes = JointStateBytes(self.joints.names)
+        self.output = CommandOutput(n, self._publish_command)
+        self.state_pub = io.create_publisher(ControllerState, "/control/state", STATE)
+        self.statistics_pub = io.create_publisher(LoopStatisticsMsg, "/control/statistics", STATE)
+        io.create_subscription(JointState, "/joint_states", self._on_joint_state, SENSOR)
+        io.create_subscription(TFMessage, p.object_poses_topic, self._on_objects, SENSOR)
+        io.create_timer(1.0 / p.state_rate, self._publish_state)
+        io.create_timer(p.statistics_period, self._publish_statistics)
+        if self.sim_time:
+            self.loop: WallClockLoop | ArrivalLoop = ArrivalLoop(
+                self.state.arrived,
+                lambda: self.state.stamp,
+                self._tick,
+                self.statistics,
+                step=period,
+                idle_tick=self._idle_tick,
+            )
+        else:
+            self.loop = WallClockLoop(
+                period,
+                self._tick,
+                self.statistics,
+                busy_wait=p.busy_wait,
+                priority=p.realtime_priority,
+            )
+        from tmkit_control.execute_action import ExecuteServer
+        from tmkit_control.follow_action import FollowServer
+
+        self.execute_server = ExecuteServer(self)
+        self.follow_server = FollowServer(self)
+
+    # ------------------------------------------------------------ setup
+    def _load_scene(self) -> SceneGraph:
+        p = self.params
+        if p.scene_files:
+            from tmkit.scene.compose import load_scene
+
+            return load_scene(p.scene_files, package_dirs=p.package_dirs, load_meshes=False)
+        graph = self.fetch_scene(p.scene_timeout)
+        if graph is None:
+            raise ControlError(
+                f"no scene: /scene/get_scene did not answer within {p.scene_timeout:g} s "
+                "and scene_files is empty",
+                expected="a running scene node, or scene_files",
+            )
+        return graph
+
+    def fetch_scene(self, timeout: float) -> SceneGraph | None:
+        """The scene node's current scene (``None`` if it does not answer in time)."""
+        from tmkit_scene.convert import graph_of
+
+        if not self.get_scene.wait_for_service(timeout_sec=timeout):
+            return None
+        future = self.get_scene.call_async(GetScene.Request())
+        deadline = time.monotonic() + timeout
+        while not future.done():
+            if time.monotonic() > deadline:
+                return None
+            if not self.spinning:
+                rclpy.spin_until_future_complete(self, future, timeout_sec=0.1)
+            else:
+                time.sleep(0.005)
+        response = future.result()
+        return graph_of(response.scene, response.robot_description)
+
+    spinning = False  # set once the executors spin this node
+
+    def current_scene(self) -> SceneGraph:
+        """The scene now: the scene node's when it answers (unless the scene came from
+        files), else the node's own copy kept through confirmed reparents."""
+        if not self.params.scene_files:
+            graph = self.fetch_scene(2.0)
+            if graph is not None:
+                self.graph = graph
+        return self.graph
+
+    def note_reparent(self, frame: str, new_parent: str) -> None:
+        """Keep the own copy of the scene through a reparent the scene node confirmed."""
+        q, _ = self.measured()
+        config = self.graph.variables.configuration(self.scene_vector(q))
+        try:
+            self.graph = self.graph.reparent(frame, new_parent or self.graph.root, config)
+        except TmkitError as error:
+            self.get_logger().warning(f"own scene copy not reparented: {error.message}")
+
+    def _grippers(self) -> list[Gripper]:
+        p = self.params
+        grippers = []
+        table = self.graph.variables
+        for i, (frame, joint) in enumerate(zip(p.end_effectors, p.gripper_joints, strict=True)):
+            if joint not in table:
+                raise ControlError(
+                    f"gripper joint '{joint}' is not a variable of the scene",
+                    expected=", ".join(table.names),
+                )
+            variable = table[joint]
+            opened = p.gripper_open[i] if i < len(p.gripper_open) else variable.upper
+            closed = p.gripper_closed[i] if i < len(p.gripper_closed) else variable.lower
+            grippers.append(Gripper(frame, joint, float(opened), float(closed), p.gripper_speed))
+        return grippers
+
+    def start(self) -> None:
+        self.loop.start()
+        self.get_logger().info(
+            f"controlling {len(self.joints)} joints at {self.params.rate:g} Hz "
+            f"({'sim time, driven by joint states' if self.sim_time else 'wall clock'}); "
+            f"loop thread: {self.loop.scheduling}; end effectors "
+            f"{', '.join(a.tip for a in self.controller.tracker.arms)}"
+        )
+
+    def close(self) -> None:
+        self.loop.stop()
+        self.output.close()
+        self.io.destroy_node()
+
+    def next_tags(self, count: int) -> int:
+        """The first of ``count`` fresh segment tags."""
+        with self._tag_lock:
+            first = next(self._tags)
+            for _ in range(count - 1):
+                next(self._tags)
+            return first
+
+    # ------------------------------------------------------------ the loop
+    def _tick(self, now: float, dt: float, lead: float) -> float | None:
+        arrival = self.state.read(self._q)
+        if arrival < 0.0 or not self.state.complete:
+            return None
+        controller = self.controller
+        if not controller.initialized:
+            controller.initialize(self._q)
+        age = 0.0 if self.sim_time else now - arrival
+        command = controller.tick(now, dt, self._q, age, lead)
+        self.output.write(command.positions, command.velocities)
+        return command.qp_time
+
+    def _idle_tick(self) -> None:
+        """Sim time without new states: a fault once the simulation clock has moved on."""
+        if not self.controller.initialized:
+            return
+        now = self.get_clock().now().nanoseconds * 1e-9
+        age = now - self.state.stamp
+        if age > self.params.state_timeout:
+            self.state.read(self._q)
+            command = self.controller.tick(now, 1.0 / self.params.rate, self._q, age)
+            self.output.write(command.positions, command.velocities)
+
+    def _publish_command(self, positions: np.ndarray, velocities: np.ndarray, _seq: int) -> None:
+        sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
+        self.command_pub.publish(self._command_bytes.message(sec, nanosec, positions, velocities))
+
+    # ------------------------------------------------------------ inputs
+    def _on_joint_state(self, msg: JointState) -> None:
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self.state.on_message(msg.name, msg.position, msg.velocity, stamp)
+
+    def _on_objects(self, msg: TFMessage) -> None:
+        self.objects.update(msg.transforms)
+
+    # ------------------------------------------------------------ measured values
+    def measured(self) -> tuple[np.ndarray, np.ndarray]:
+        q, v = np.zeros(len(self.joints)), np.zeros(len(self.joints))
+        self.state.read(q, v)
+        return q, v
+
+    def scene_vector(self, q: np.ndarray) -> np.ndarray:
+        """A full scene configuration from joint-set values (others at their default)."""
+        idx = self._scene_indices
+        return np.where(idx >= 0, q[np.maximum(idx, 0)], self._scene_defaults)
+
+    # ------------------------------------------------------------ state out
+    def _publish_state(self) -> None:
+        if not self.controller.initialized:
+            return
+        status = self.controller.status
+        command = self.controller.tracker.command
+        q, v = self.measured()
+        reference = status.reference.copy()
+        msg = ControllerState()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.joint_names = list(self.joints.names)
+        msg.reference = point_msg(reference)
+        msg.feedback = point_msg(q, v)
+        msg.error = point_msg(reference - q)
+        msg.output = point_msg(command.positions.copy(), command.velocities.copy())
+        msg.workspace_error = float(command.workspace_error_norm)
+        msg.holding = status.state is not SegmentState.RUNNING
+        msg.fault = self.fault_text()
+        self.state_pub.publish(msg)
+
+    def fault_text(self) -> str:
+        status = self.controller.status
+        if self.loop.failure:
+            return f"control loop stopped: {self.loop.failure}"
+        if status.fault:
+            return (
+                f"joint states stale (none for more than {self.params.state_timeout * 1000:.0f} ms;"
+                f" seen at {status.fault_age * 1000:.1f} ms): holding"
+            )
+        if status.stopping:
+            return "stopping"
+        return ""
+
+    def _publish_statistics(self) -> None:
+        summary = self.statistics.summary()
+        self.statistics_pub.publish(
+            statistics_msg(summary, self.get_clock().now().to_msg(), self.loop.scheduling)
+        )
+
+
+def main(argv: list[str] | None = None) -> int:
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    stopping = [False]
+
+    def on_signal(_signum: int, _frame: object) -> None:
+        stopping[0] = True  # only a flag: the main thread notices it
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    node: ControlNode | None = None
+    try:
+        try:
+            node = ControlNode()
+        except (TmkitError, ValueError) as error:
+            rclpy.logging.get_logger("control").error(f"cannot start:\n{error}")
+            return EXIT_BAD_PARAMETERS
+        actions = MultiThreadedExecutor(num_threads=3, context=node.context)
+        actions.add_node(node)
+        io = EventsExecutor(context=node.context)
+        io.add_node(node.io)
+        node.spinning = True
+        # A short switch interval lets the loop thread take the interpreter lock
+        # promptly from the other threads; frozen startup objects keep collections short.
+        sys.setswitchinterval(node.params.switch_interval)
+        gc.collect()
+        gc.freeze()
+        node.start()
+        stop = threading.Event()
+        spinners = [
+            threading.Thread(target=_spin, args=(e, stop), name=name, daemon=True)
+            for e, name in ((io, "io-executor"), (actions, "action-executor"))
+        ]
+        for spinner in spinners:
+            spinner.start()
+        while not stopping[0] and all(s.is_alive() for s in spinners):
+            if node.loop.failure:
+                node.get_logger().error(f"the control loop failed: {node.loop.failure}")
+                return EXIT_FAILED
+            time.sleep(0.02)
+        stop.set()
+        for spinner in spinners:
+            spinner.join(1.0)
+        return EXIT_OK
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return EXIT_OK
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _spin(executor: object, stop: threading.Event) -> None:
+    try:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.05)  # type: ignore[attr-defined]
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+
+
+if __name__ == "__main__":
+    sys.exit(main())
