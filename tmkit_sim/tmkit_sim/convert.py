@@ -4,13 +4,14 @@
 (``sensor_msgs/JointState``: every joint by URDF name, positions rad or m, velocities,
 efforts N·m or N), ``/clock`` (``rosgraph_msgs/Clock``) and ``/sim/object_poses``
 (``tf2_msgs/TFMessage``: each movable object's true pose in the root frame). The
-messages are made once; each publication writes numbers into them (the JointState's
-arrays are ``array.array`` buffers viewed as numpy arrays), so a 1 kHz stream makes no
-new messages.
+messages are made once; each publication writes numbers into them (the JointState is
+kept serialized and its numbers written into the bytes), so a 1 kHz stream builds no
+messages.
 """
 
 from __future__ import annotations
 
+import struct
 from typing import Any
 
 import numpy as np
@@ -34,6 +35,53 @@ def time_msg(ns: int) -> Time:
     return stamp
 
 
+class SerializedJointState:
+    """A ``sensor_msgs/JointState`` over fixed ``names`` kept serialized (CDR): the stamp
+    and the three arrays are written into the bytes in place, and the bytes published
+    as they are, so no message is built or converted per publication.
+
+    The byte offsets come from serializing a message with sentinel values (rclpy's own
+    serializer) and finding them; :meth:`message` reads the bytes back for checks.
+    """
+
+    def __init__(self, names: tuple[str, ...]) -> None:
+        from rclpy.serialization import serialize_message
+
+        n = len(names)
+        if n == 0:
+            raise ValueError("a serialized joint state needs at least one joint")
+        sentinels = [
+            np.arange(n, dtype=np.float64) + base for base in (1e6 + 0.25, 2e6 + 0.5, 3e6 + 0.75)
+        ]
+        msg = JointState(name=list(names))
+        msg.position, msg.velocity, msg.effort = (list(map(float, a)) for a in sentinels)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 0x5EC0_0D5, 0x0A0B_0C0D
+        data = serialize_message(msg)
+        if data[:2] != b"\x00\x01":  # CDR little-endian encapsulation
+            raise ValueError("the serializer did not write little-endian CDR")
+        self.buffer = bytearray(data)
+        stamp = data.find(struct.pack("<iI", msg.header.stamp.sec, msg.header.stamp.nanosec))
+        offsets = [data.find(a.astype("<f8").tobytes()) for a in sentinels]
+        if stamp < 0 or min(offsets) < 0:
+            raise ValueError("sentinel values not found in the serialized joint state")
+        self._stamp = stamp
+        self.position, self.velocity, self.effort = (
+            np.frombuffer(self.buffer, dtype="<f8", count=n, offset=o) for o in offsets
+        )
+
+    def set_stamp(self, stamp_ns: int) -> None:
+        sec, nanosec = divmod(stamp_ns, NS)
+        struct.pack_into("<iI", self.buffer, self._stamp, sec, nanosec)
+
+    def serialized(self) -> bytes:
+        return bytes(self.buffer)
+
+    def message(self) -> JointState:
+        from rclpy.serialization import deserialize_message
+
+        return deserialize_message(bytes(self.buffer), JointState)
+
+
 class RosOutputs:
     """The publishers of the simulation thread's outputs (see the module docstring)."""
 
@@ -48,14 +96,13 @@ class RosOutputs:
     ) -> None:
         self._joint_pub, self._clock_pub, self._objects_pub = joint_pub, clock_pub, objects_pub
         n = len(joint_names)
-        self._joint_msg = JointState(name=list(joint_names))
-        self._joint_msg.position = [0.0] * n
-        self._joint_msg.velocity = [0.0] * n
-        self._joint_msg.effort = [0.0] * n
-        # numpy views of the message's own arrays: filled in place before each publish
-        self._p = np.frombuffer(self._joint_msg.position, dtype=np.float64)
-        self._v = np.frombuffer(self._joint_msg.velocity, dtype=np.float64)
-        self._e = np.frombuffer(self._joint_msg.effort, dtype=np.float64)
+        self._joints = SerializedJointState(joint_names) if n else None
+        self._empty = JointState()
+        self._buffers = (
+            (self._joints.position, self._joints.velocity, self._joints.effort)
+            if self._joints is not None
+            else (np.zeros(0), np.zeros(0), np.zeros(0))
+        )
         self._clock_msg = Clock()
         self._objects_msg = TFMessage(
             transforms=[
@@ -66,11 +113,15 @@ class RosOutputs:
 
     def joint_buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The message's positions, velocities and efforts as numpy views to fill."""
-        return self._p, self._v, self._e
+        return self._buffers
 
     def joint_states(self, stamp_ns: int) -> None:
-        set_time(self._joint_msg.header.stamp, stamp_ns)
-        self._joint_pub.publish(self._joint_msg)
+        if self._joints is None:  # a scene without joints: an empty joint state
+            set_time(self._empty.header.stamp, stamp_ns)
+            self._joint_pub.publish(self._empty)
+            return
+        self._joints.set_stamp(stamp_ns)
+        self._joint_pub.publish(self._joints.serialized())
 
     def clock(self, stamp_ns: int) -> None:
         set_time(self._clock_msg.clock, stamp_ns)
