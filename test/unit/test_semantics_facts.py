@@ -99,7 +99,7 @@ def test_bad_facts_are_the_semantics_functions() -> None:
     frozen = semantics.freeze("made-up.py")
     with pytest.raises(SemanticsError, match="goal_state gave invalid goal facts"):
         task_problem(domain(), frozen, start, start.variables.default(), goal_scene=start)
-    with pytest.raises(TaskError, match="goal_facts\[0\]"):
+    with pytest.raises(TaskError, match=r"goal_facts\[0\]"):
         task_problem(domain(), SEMANTICS, start, start.variables.default(), goal_facts=["(on a"])
 
 
