@@ -31,6 +31,8 @@ from tmkit.motion.planners.common import FloatArray, PythonPlanner, StateStore
 INITIAL_SAMPLES = 200
 ENHANCEMENT_SAMPLES = 100
 NEIGHBOURS = 15
+#: The search checks the termination condition every this many expansions.
+POLL = 256
 #: Node statuses.
 UNKNOWN, VALID, INVALID = 0, 1, 2
 
@@ -66,7 +68,7 @@ class LazyPRM(PythonPlanner):
         self.goals = [self._add(q, VALID) for q in goals]
         self._grow(INITIAL_SAMPLES, ptc)
         while not ptc.eval():
-            path = self._search()
+            path = self._search(ptc)
             if path is None:
                 self._grow(ENHANCEMENT_SAMPLES, ptc)
                 continue
@@ -109,8 +111,9 @@ class LazyPRM(PythonPlanner):
         self.seeds.append((self.store.values[a] + self.store.values[b]) / 2.0)
 
     # ------------------------------------------------------------------ search
-    def _search(self) -> list[int] | None:
-        """The shortest start-to-goal path in the roadmap (node indices), or ``None``."""
+    def _search(self, ptc: Any) -> list[int] | None:
+        """The shortest start-to-goal path in the roadmap (node indices), or ``None``
+        (also when ``ptc`` says stop: it is checked every :data:`POLL` expansions)."""
         values = self.store.values
         goal_values = values[self.goals]
         goal_set = set(self.goals)
@@ -125,7 +128,11 @@ class LazyPRM(PythonPlanner):
             best[s] = 0.0
             came[s] = -1
             heapq.heappush(frontier, (heuristic(s), 0.0, s))
+        expanded = 0
         while frontier:
+            expanded += 1
+            if expanded % POLL == 0 and ptc.eval():
+                return None
             _, cost, node = heapq.heappop(frontier)
             if cost > best.get(node, np.inf):
                 continue

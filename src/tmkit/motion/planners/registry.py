@@ -4,9 +4,10 @@ Two kinds, said plainly because they behave differently:
 
 * **OMPL's C++ planners**, from the ``ompl`` wheel's bindings (``ompl.geometric``):
   RRTConnect (the default), RRT, RRTstar, PRM, PRMstar, KPIECE1, BKPIECE1, LBKPIECE1,
-  BITstar, FMT, BFMT, InformedRRTstar, SORRTstar. (The wheel also binds AORRTC; it is
-  left out: on the Baxter it kept running long past its termination condition, so it
-  could be neither timed out nor cancelled.)
+  BITstar, InformedRRTstar, SORRTstar. The wheel also binds AORRTC, FMT and BFMT; they
+  are left out: planning for the Baxter they ran far past their termination condition
+  (AORRTC for minutes with a 1 s limit; FMT and BFMT, in their batch phase, 15–40 s with
+  a 5 s limit), so they could be neither timed out nor cancelled reliably.
 * **Ours**, written in Python as subclasses of OMPL's ``ompl.base.Planner`` (its state
   space, samplers, ``SpaceInformation.checkMotion``/``distance``, the termination
   condition, ``PathGeometric``): BiTRRT, LazyPRM, EST, SBL. The wheel's libompl has
@@ -40,8 +41,6 @@ OMPL_PLANNERS: tuple[str, ...] = (
     "BKPIECE1",
     "LBKPIECE1",
     "BITstar",
-    "FMT",
-    "BFMT",
     "InformedRRTstar",
     "SORRTstar",
 )
