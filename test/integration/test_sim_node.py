@@ -23,6 +23,8 @@ pytestmark = pytest.mark.integration
 SCENE = REPO_ROOT / "config" / "scenes" / "baxter" / "baxter-blocks.robray"
 STARTUP_S = 90.0
 READY = "simulation ready"
+#: How long to wait for a message or a log line (the machine is shared: be patient).
+WAIT_S = 60.0
 
 
 @pytest.fixture(scope="module")
@@ -164,7 +166,7 @@ def test_paced_streams(
         block.transform.translation.z,
     )
     np.testing.assert_allclose(got, expected, atol=1e-3)
-    probe.spin_until(lambda: len(status) > 5, 10, "status")
+    probe.spin_until(lambda: len(status) > 5, WAIT_S, "status")
     last = status[-1]
     assert not last.lockstep and last.timestep == pytest.approx(0.001)
     assert 0.5 < last.real_time_factor < 1.2 and last.steps > 1000
@@ -196,23 +198,25 @@ def test_lockstep_commands_render_and_reset(
     assert len(states) <= 1  # it does not run on its own
     response = step(probe, 100)
     assert ns(response.sim_time) == 100_000_000
-    probe.spin_until(lambda: states and ns(states[-1].header.stamp) == 100_000_000, 10, "step 100")
+    probe.spin_until(
+        lambda: states and ns(states[-1].header.stamp) == 100_000_000, WAIT_S, "step 100"
+    )
     index = list(states[-1].name).index("right_s0")
 
     def command(names: list[str], positions: list[float]) -> None:
-        wait_until(lambda: commands.get_subscription_count() > 0, 10, "the command subscriber")
+        wait_until(lambda: commands.get_subscription_count() > 0, WAIT_S, "the command subscriber")
         commands.publish(JointState(name=names, position=positions))
         probe.spin_for(0.2)
 
     command(["right_s0", "left_tentacle"], [0.3, 1.0])
     step(probe, 1500)
-    probe.spin_until(lambda: ns(states[-1].header.stamp) == 1_600_000_000, 10, "step 1600")
+    probe.spin_until(lambda: ns(states[-1].header.stamp) == 1_600_000_000, WAIT_S, "step 1600")
     assert states[-1].position[index] == pytest.approx(0.3, abs=2e-3)
-    wait_until(lambda: "left_tentacle" in node.log(), 10, "the unknown-joint warning")
+    wait_until(lambda: "left_tentacle" in node.log(), WAIT_S, "the unknown-joint warning")
     command(["right_s0"], [float("nan")])
     command(["right_s0", "right_s1"], [0.1])
     step(probe, 200)
-    probe.spin_until(lambda: ns(states[-1].header.stamp) == 1_800_000_000, 10, "step 1800")
+    probe.spin_until(lambda: ns(states[-1].header.stamp) == 1_800_000_000, WAIT_S, "step 1800")
     assert states[-1].position[index] == pytest.approx(0.3, abs=2e-3)  # refused: still held
     log = node.log()
     assert "not finite: right_s0=nan" in log and "gives 1 positions" in log
@@ -226,10 +230,10 @@ def test_lockstep_commands_render_and_reset(
     assert not bad.success and "unknown camera 'ceiling'" in bad.message
     reset = probe.call(Trigger, "/sim/reset", Trigger.Request())
     assert reset.success
-    probe.spin_until(lambda: abs(states[-1].position[index]) < 1e-9, 10, "the reset state")
+    probe.spin_until(lambda: abs(states[-1].position[index]) < 1e-9, WAIT_S, "the reset state")
     assert ns(states[-1].header.stamp) == 1_800_000_000  # time goes on, physics restarts
     step(probe, 500)
-    probe.spin_until(lambda: ns(states[-1].header.stamp) == 2_300_000_000, 10, "step 2300")
+    probe.spin_until(lambda: ns(states[-1].header.stamp) == 2_300_000_000, WAIT_S, "step 2300")
     assert abs(states[-1].position[index]) < 1e-3  # the old command was dropped
     assert node.alive()
 
@@ -265,7 +269,7 @@ def test_grasp_and_release_follow_the_scene_node(
     step(probe, 10)
 
     def block_and_gripper() -> tuple[np.ndarray, np.ndarray]:
-        probe.spin_until(lambda: poses and states, 10, "state")
+        probe.spin_until(lambda: poses and states, WAIT_S, "state")
         state, tf = states[-1], poses[-1]
         q = graph.variables.configuration(
             {n: p for n, p in zip(state.name, state.position, strict=True) if n in graph.variables}
@@ -283,12 +287,12 @@ def test_grasp_and_release_follow_the_scene_node(
 
     start_block, _ = block_and_gripper()
     reparent("block_a", "end_effector_grasp")
-    wait_until(lambda: "grasped block_a with right_w2" in node.log(), 20, "the grasp")
+    wait_until(lambda: "grasped block_a with right_w2" in node.log(), WAIT_S, "the grasp")
     step(probe, 10)
     probe.spin_for(0.2)
     block, T_gripper = block_and_gripper()
     held = np.linalg.inv(T_gripper) @ np.append(block, 1.0)
-    wait_until(lambda: commands.get_subscription_count() > 0, 10, "the command subscriber")
+    wait_until(lambda: commands.get_subscription_count() > 0, WAIT_S, "the command subscriber")
     for k in range(1, 11):  # raise and turn the shoulder: the block goes up with the arm
         commands.publish(JointState(name=["right_s0", "right_s1"], position=[0.03 * k, -0.03 * k]))
         probe.spin_for(0.05)
@@ -300,7 +304,7 @@ def test_grasp_and_release_follow_the_scene_node(
     following = np.linalg.inv(T_gripper) @ np.append(block, 1.0)
     assert np.linalg.norm(following[:3] - held[:3]) < 1e-3  # ...held where it was grasped
     reparent("block_a", "front_table")
-    wait_until(lambda: "released block_a" in node.log(), 20, "the release")
+    wait_until(lambda: "released block_a" in node.log(), WAIT_S, "the release")
     lifted = block.copy()
     step(probe, 1500)
     probe.spin_for(0.3)

@@ -56,7 +56,11 @@ from typing import Any, TypeVar
 
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import (
+    ExternalShutdownException,
+    MultiThreadedExecutor,
+    SingleThreadedExecutor,
+)
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -145,10 +149,8 @@ class SimNode(Node):
         )
         self.renderer = RenderWorker(model, s.render_shadows)
         self.meter = RateMeter(window=1.0)
+        self.commands = CommandInput(self.on_command)
         inputs = MutuallyExclusiveCallbackGroup()
-        self.create_subscription(
-            JointState, "/joint_commands", self.on_command, STREAM, callback_group=inputs
-        )
         self.create_subscription(
             ReparentEvent, "/scene/reparent", self.on_reparent, EVENTS, callback_group=inputs
         )
@@ -317,8 +319,40 @@ class SimNode(Node):
         self.status_pub.publish(status)
 
     def close(self) -> None:
+        self.commands.close()
         self.runner.stop()
         self.renderer.stop()
+
+
+class CommandInput:
+    """``/joint_commands`` on a node and a single-threaded executor of their own.
+
+    rclpy's multi-threaded executor (which the blocking services need) delivered only
+    about 300 JointState messages a second here, the single-threaded one about 5000: a
+    controller sends 1000 a second of simulated time, times the real-time factor.
+    """
+
+    def __init__(self, callback: Callable[[JointState], None]) -> None:
+        self.node = rclpy.create_node("sim_commands")
+        self.node.create_subscription(JointState, "/joint_commands", callback, STREAM)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name="commands", daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and rclpy.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.1)
+            except ExternalShutdownException:
+                return
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+        self.executor.shutdown(timeout_sec=5.0)
+        self.node.destroy_node()
 
 
 def main(argv: list[str] | None = None) -> int:
