@@ -75,6 +75,14 @@ def cell_position(i: int, j: int) -> tuple[float, float]:
     return (TABLE_X + CELL * i, CELL * j)
 
 
+def arm_at(x: float, y: float) -> dict[str, float]:
+    """Joint values j1, j2 that put the wrist (and the hand below it) over (x, y)."""
+    r2 = x * x + y * y
+    j2 = math.acos((r2 - 0.35**2 - 0.3**2) / (2 * 0.35 * 0.3))
+    j1 = math.atan2(y, x) - math.atan2(0.3 * math.sin(j2), 0.35 + 0.3 * math.cos(j2))
+    return {"j1": j1, "j2": j2}
+
+
 def scara_scene(
     layout: Layout,
     posts: Sequence[tuple[float, float]] = (),
@@ -299,6 +307,12 @@ def test_the_start_is_collision_free_and_blocks_rest_on_their_supports() -> None
     config = scene.variables.default()
     assert not CollisionChecker(scene).in_collision(config.vector)
     np.testing.assert_allclose(scene.T_world("b", config)[:3, 3], [0.35, -0.1, 0.075])
+
+
+def test_arm_at_puts_the_hand_over_the_point() -> None:
+    scene = scara_scene({})
+    config = scene.variables.default().with_values(arm_at(0.35, -0.1))
+    np.testing.assert_allclose(scene.T_world("hand", config)[:3, 3], [0.35, -0.1, 0.01], atol=1e-9)
 
 
 def test_the_state_names_cells_and_clear_supports() -> None:

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from test_tmp_fixtures import all_cells, make_semantics, problem
+from test_tmp_fixtures import all_cells, arm_at, cell_position, make_semantics, problem
 
 from tmkit.plan import format_plan, parse_plan
 from tmkit.plan.model import MotionSegment, Reparent
@@ -173,7 +173,8 @@ def test_an_unreachable_goal() -> None:
 
 def test_an_invalid_start() -> None:
     # the finger stands in block a (and c above it)
-    in_collision = plan(problem(START, GOAL, j1=-1.145, j2=1.962, lift=0.0), TmpOptions())
+    inside_a = arm_at(*cell_position(-1, -1))
+    in_collision = plan(problem(START, GOAL, lift=0.0, **inside_a), TmpOptions())
     assert in_collision.outcome is Outcome.INVALID_START
     assert "collision" in in_collision.message and "finger" in in_collision.message
     outside = plan(problem(START, GOAL, lift=0.9), TmpOptions())
