@@ -138,13 +138,12 @@ def test_robot_masses_are_the_urdf_masses_with_gravity_compensation(baxter: SimM
 
 def test_welds_exclusions_and_no_contacts_at_the_start(baxter: SimModel) -> None:
     m = baxter.mj_model
-    links = [b.name for b in baxter.layout.bodies if b.robot]
-    assert len(baxter.tables.welds) == len(links) * 6 == m.neq
+    assert list(baxter.tables.welds) == list(baxter.layout.objects) and m.neq == 6
     assert not m.eq_active0.any()
-    weld = baxter.tables.welds[("right_w2", "block_a")]
-    assert mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_EQUALITY, weld) == weld_name(
-        "right_w2", "block_a"
-    )
+    weld = baxter.tables.welds["block_a"]
+    assert mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_EQUALITY, weld) == weld_name("block_a")
+    assert m.eq_obj2id[weld] == baxter.tables.bodies["block_a"]
+    np.testing.assert_allclose(m.eq_solref[weld], (0.002, 1.0))
     assert m.nexclude == len(baxter.layout.excluded) > 0
     for a, b in baxter.layout.excluded:  # only robot bodies are excluded from contact
         assert (

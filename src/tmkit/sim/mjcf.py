@@ -12,7 +12,8 @@ The model it writes:
   URDF effort); mimic joints get their own servo, driven from the variable they follow;
 * objects: free bodies with density and friction from the options;
 * a site per scene frame (group 5, not drawn), so every frame's pose can be read;
-* a weld per (robot link, object), off, switched on by a grasp;
+* a weld per object, off: a grasp points it at the grasping link (``eq_obj1id``), sets
+  the relative pose and switches it on;
 * contact exclusions for the robot's allowed collisions;
 * a keyframe ``start``, filled with the start configuration and the objects' start
   poses after compiling (MuJoCo's qpos order is known only then).
@@ -39,8 +40,8 @@ OVERVIEW_CAMERA = "overview"
 FLOOR = "tmkit:floor"  # a static body and its plane (no scene frame has a colon)
 
 
-def weld_name(body: str, obj: str) -> str:
-    return f"grasp:{body}:{obj}"
+def weld_name(obj: str) -> str:
+    return f"grasp:{obj}"
 
 
 def geom_name(placed: PlacedGeometry) -> str:
@@ -97,11 +98,10 @@ def write_mjcf(
         ET.SubElement(contact, "exclude", body1=a, body2=b)
     equality = ET.SubElement(root, "equality")
     solref = _nums(options.weld_solref)
-    for link in layout.bodies:
-        if link.robot:
-            for obj in layout.objects:
-                weld = {"name": weld_name(link.name, obj), "body1": link.name, "body2": obj}
-                ET.SubElement(equality, "weld", {**weld, "active": "false", "solref": solref})
+    for obj in layout.objects:  # body1 (the world here) becomes the grasping link
+        weld = {"name": weld_name(obj), "body1": "world", "body2": obj}
+        weld.update(active="false", solref=solref)
+        ET.SubElement(equality, "weld", weld)
     keyframe = ET.SubElement(root, "keyframe")
     ET.SubElement(keyframe, "key", name=START_KEY)  # filled in after compiling
     ET.indent(root)

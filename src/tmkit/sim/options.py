@@ -85,7 +85,7 @@ class SimOptions:
     object_density: float = 700.0
     link_density: float = 1000.0
     friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
-    weld_solref: tuple[float, float] = (0.004, 1.0)
+    weld_solref: tuple[float, float] = (0.002, 1.0)
     object_offsets: tuple[tuple[str, tuple[float, ...]], ...] = ()
     random_offset: float = 0.0
     seed: int = 0

@@ -1,9 +1,10 @@
 """A running simulation of a :class:`~tmkit.sim.model.SimModel`: state, servo targets,
 stepping, readings and grasps.
 
-A :class:`Simulation` owns a copy of the MuJoCo model (grasp welds write their relative
-pose into it) and one ``MjData``. It is not thread-safe: one thread steps it (the node's
-simulation thread) and everything else goes through that thread.
+A :class:`Simulation` owns a copy of the MuJoCo model (a grasp writes the grasping link
+and the relative pose into the object's weld) and one ``MjData``. It is not thread-safe:
+one thread steps it (the node's simulation thread) and everything else goes through
+that thread.
 
 Servo targets are kept per configuration variable (the scene's variable order, rad or
 m), clamped to the variable's limits; every joint's position servo follows its
@@ -267,7 +268,7 @@ class Simulation:
         self._object_index(name)
         link = self._attached[name]
         if link is not None:
-            self.data.eq_active[self._tables.welds[(link, name)]] = False
+            self.data.eq_active[self._tables.welds[name]] = False
             self._attached[name] = None
         return link
 
@@ -276,8 +277,9 @@ class Simulation:
         self._unweld(name)
         self._release.restore(name)
         self._update_kinematics()
-        eq = self._tables.welds[(body, name)]
+        eq = self._tables.welds[name]
         b1, b2 = self._tables.bodies[body], self._tables.bodies[name]
+        self.m.eq_obj1id[eq] = b1  # the object's one weld, to the grasping link
         d = self.data
         R1 = d.xmat[b1].reshape(3, 3)
         relpose = self.m.eq_data[eq]

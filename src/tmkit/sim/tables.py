@@ -57,7 +57,7 @@ class ModelTables:
     objects: tuple[ObjectEntry, ...]
     bodies: Mapping[str, int]
     sites: Mapping[str, int]
-    welds: Mapping[tuple[str, str], int]
+    welds: Mapping[str, int]  # object -> its grasp weld (an equality)
     # The joints' addresses and maps as arrays (in the order of ``joints``).
     qpos: IndexArray
     dof: IndexArray
@@ -119,12 +119,7 @@ def tables_of(model: Any, graph: SceneGraph, layout: ModelLayout) -> ModelTables
                 int(model.jnt_dofadr[mj_joint]),
             )
         )
-    welds = {
-        (link.name, obj): _id(model, "equality", weld_name(link.name, obj))
-        for link in layout.bodies
-        if link.robot
-        for obj in layout.objects
-    }
+    welds = {obj: _id(model, "equality", weld_name(obj)) for obj in layout.objects}
     return ModelTables(
         joints=tuple(joints),
         objects=tuple(objects),
