@@ -33,6 +33,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 DOMAINS = ROOT / "config" / "domains"
+#: The horizon limit: large, so that plan length never limits Fast Downward (hanoi-6
+#: needs 63 moves) and only the time budget ends a search.
+MAX_STEPS = 256
 
 
 @dataclass(frozen=True)
@@ -73,6 +76,7 @@ def worker(spec: dict[str, object]) -> dict[str, object]:
     problem_text = getattr(generators, str(spec["generator"]))(*arguments)
     planner = str(spec["planner"])
     options = PlannerOptions(
+        max_steps=MAX_STEPS,
         encoding="parallel",
         search=str(spec.get("search", "lama-first")),
         time_budget=float(spec["budget"]),

@@ -349,11 +349,15 @@ from tmkit.task.pipeline import load_problem
 from tmkit.task.planner import PlannerOptions
 from tmkit.task.smt_planner import SmtPlanner
 from tmkit.task.constraints import forbid_step
+from tmkit.task.validator import validate
 problem, _ = load_problem(sys.argv[1], sys.argv[2])
 session = SmtPlanner().start(problem, PlannerOptions(encoding=sys.argv[3]))
 plan = session.next_plan().plan
 session.add_constraint(forbid_step(plan, 1))
-print(plan.plan_lines(), session.next_plan().plan.plan_lines())
+second = session.next_plan().plan
+if not (validate(problem, plan).valid and validate(problem, second).valid):
+    sys.exit("invalid plan")
+print(plan.plan_lines(), second.plan_lines())
 """
 
 

@@ -51,7 +51,7 @@ from tmkit.task.invariants import binary_invariants
 from tmkit.task.model import Problem
 from tmkit.task.pipeline import StageClock, Statistics, ground_problem
 from tmkit.task.planner import PlannerOptions
-from tmkit.task.plans import Operator, Plan, PlanResult, PlanStatus
+from tmkit.task.plans import Plan, PlanResult, PlanStatus
 
 #: Fast Downward exit codes (driver/returncodes.py of Fast Downward).
 SUCCESS = 0
@@ -333,4 +333,4 @@ def _log_counts(log: str) -> dict[str, int]:
     return counts
 
 
-__all__ = ["FastDownwardPlanner", "FastDownwardSession", "Operator", "fast_downward_driver"]
+__all__ = ["FastDownwardPlanner", "FastDownwardSession", "fast_downward_driver"]
