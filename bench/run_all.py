@@ -27,6 +27,7 @@ ROOT = BENCH.parent
 QUICK_ARGS: dict[str, list[str]] = {
     "bench_recorder": ["--seconds", "10"],
     "bench_scene": ["--quick"],
+    "bench_task": ["--quick"],
 }
 
 
