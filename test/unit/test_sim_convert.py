@@ -53,7 +53,10 @@ def test_outputs_publish_joint_states_clock_and_objects() -> None:
     assert list(state.position) == [1.0, 2.0, 3.0] and state.header.stamp.sec == 1
     assert state.header.stamp.nanosec == 500_000_000
     outputs.clock(2_000_000_001)
-    assert (clock.sent[0].clock.sec, clock.sent[0].clock.nanosec) == (2, 1)
+    from rosgraph_msgs.msg import Clock
+
+    tick = deserialize_message(clock.sent[0], Clock)
+    assert (tick.clock.sec, tick.clock.nanosec) == (2, 1)
     outputs.objects(7, np.array([[1.0, 2.0, 3.0, 0.0, 0.0, 0.0, 1.0]]))
     transform = objects.sent[0].transforms[0]
     assert transform.header.frame_id == "world" and transform.child_frame_id == "block_a"

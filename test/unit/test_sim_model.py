@@ -76,6 +76,32 @@ def test_every_frame_pose_matches_the_scene(which: str, request: pytest.FixtureR
             np.testing.assert_allclose(T, graph.T_world(name, config), atol=1e-9, err_msg=name)
 
 
+def test_a_start_configuration_puts_every_frame_where_the_scene_has_it(
+    baxter_graph: SceneGraph, cache: Path
+) -> None:
+    start = {
+        "right_s1": -0.55,
+        "right_e1": 0.75,
+        "right_w1": 1.26,
+        "left_s0": 0.3,
+        "head_pan": -0.2,
+        "r_gripper_l_finger_joint": 0.015,
+    }
+    model = build_model(
+        baxter_graph, SimOptions(cache_dir=cache, start_positions=tuple(start.items()))
+    )
+    m = model.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_kinematics(m, d)
+    config = baxter_graph.variables.configuration(start)
+    for name in baxter_graph.names():
+        if name in model.layout.objects:
+            continue
+        T = site_pose(m, d, model.tables.sites[name])
+        np.testing.assert_allclose(T, baxter_graph.T_world(name, config), atol=1e-9, err_msg=name)
+
+
 def test_objects_start_where_the_scene_has_them(baxter: SimModel) -> None:
     m, graph = baxter.mj_model, baxter.graph
     d = mujoco.MjData(m)

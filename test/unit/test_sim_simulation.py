@@ -297,3 +297,26 @@ def test_readings_and_stepping_allocate_nothing(baxter: SimModel) -> None:
     tracemalloc.stop()
     grown = sum(s.size_diff for s in after.compare_to(before, "filename") if s.size_diff > 0)
     assert grown < 4096
+
+
+def test_joints_with_an_offset_report_their_variable(tmp_path: Path) -> None:
+    from tmkit.scene.compose import load_scene
+
+    scene = tmp_path / "offset.robray"
+    scene.write_text(
+        "frame post { translation [0, 0, 0.5];\n"
+        "    geometry { shape box; dimension [0.1, 0.1, 0.1]; } }\n"
+        "frame hinge { parent post; type revolute; axis [0, 0, 1]; offset 0.1; limits [-1, 1];\n"
+        "    translation [0, 0, 0.1]; geometry { shape box; dimension [0.3, 0.02, 0.02]; } }\n"
+        "frame tip { parent hinge; translation [0.15, 0, 0]; }\n"
+    )
+    graph = load_scene([scene], load_meshes=False)
+    sim = Simulation(build_model(graph, SimOptions(cache_dir=tmp_path / "c")))
+    sim.set_targets(sim.targets_of({"hinge": 0.3}))
+    sim.step(2000)
+    p, _, _ = joints(sim)
+    assert p[0] == pytest.approx(0.3, abs=1e-3)  # the variable, not the angle (0.4)
+    hinge = sim.model.tables.joints[0]
+    assert sim.data.qpos[hinge.qpos] == pytest.approx(0.4, abs=1e-3)
+    expected = graph.T_world("tip", graph.variables.configuration({"hinge": float(p[0])}))
+    np.testing.assert_allclose(sim.frame_pose("tip"), expected, atol=1e-6)

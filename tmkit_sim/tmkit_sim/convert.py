@@ -103,7 +103,10 @@ class RosOutputs:
             if self._joints is not None
             else (np.zeros(0), np.zeros(0), np.zeros(0))
         )
-        self._clock_msg = Clock()
+        from rclpy.serialization import serialize_message
+
+        # rosgraph_msgs/Clock is its stamp: CDR header, int32 sec, uint32 nanosec
+        self._clock_header = serialize_message(Clock())[:4]
         self._objects_msg = TFMessage(
             transforms=[
                 TransformStamped(header=Header(frame_id=root_frame), child_frame_id=name)
@@ -124,8 +127,8 @@ class RosOutputs:
         self._joint_pub.publish(self._joints.serialized())
 
     def clock(self, stamp_ns: int) -> None:
-        set_time(self._clock_msg.clock, stamp_ns)
-        self._clock_pub.publish(self._clock_msg)
+        sec, nanosec = divmod(stamp_ns, NS)
+        self._clock_pub.publish(self._clock_header + struct.pack("<iI", sec, nanosec))
 
     def objects(self, stamp_ns: int, poses: np.ndarray) -> None:
         for transform, pose in zip(self._objects_msg.transforms, poses, strict=True):

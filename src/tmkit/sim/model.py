@@ -37,7 +37,7 @@ from tmkit.sim.perturb import perturb
 from tmkit.sim.tables import ModelTables, tables_of
 
 #: Bump when the steps after compiling change, so cached binary models are rebuilt.
-PLACEMENT_VERSION = "placement-v1"
+PLACEMENT_VERSION = "placement-v2"
 
 
 @dataclass(frozen=True)
@@ -154,9 +154,8 @@ def _fill_start(model: Any, tables: ModelTables, start: Configuration, layout: M
         qpos[obj.qpos : obj.qpos + 3] = T[:3, 3]
         qx, qy, qz, qw = matrix_to_quaternion(T[:3, :3])
         qpos[obj.qpos + 3 : obj.qpos + 7] = (qw, qx, qy, qz)
-    model.key_qpos[key] = qpos
+    model.key_qpos[key] = qpos  # (qpos0 stays: MuJoCo measures joint angles from it)
     model.key_ctrl[key] = ctrl
-    model.qpos0[:] = qpos  # mj_resetData gives the start state too
 
 
 def _place_floor_and_camera(model: Any, tables: ModelTables) -> None:

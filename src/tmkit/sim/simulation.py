@@ -64,6 +64,7 @@ class Simulation:
         own = np.array([j.name == j.variable for j in tables.joints], dtype=bool)
         self._read_offset = np.where(own, tables.offset, 0.0)
         self._read_scale = np.where(own, 1.0 / tables.multiplier, 1.0)
+        self._read_as_is = bool(np.all(self._read_offset == 0) and np.all(self._read_scale == 1))
         # qpos of each object's free joint in the order x y z qx qy qz qw (MuJoCo: w first)
         self._object_qpos = np.array(
             [[o.qpos + i for i in (0, 1, 2, 4, 5, 6, 3)] for o in tables.objects], dtype=np.intp
@@ -172,10 +173,11 @@ class Simulation:
         given arrays (see the module docstring for their meaning)."""
         t, d = self._tables, self.data
         np.take(d.qpos, t.qpos, out=positions)
-        positions -= self._read_offset
-        positions *= self._read_scale
         np.take(d.qvel, t.dof, out=velocities)
-        velocities *= self._read_scale
+        if not self._read_as_is:  # joints with an offset or a scale (URDF ones have none)
+            positions -= self._read_offset
+            positions *= self._read_scale
+            velocities *= self._read_scale
         np.take(d.qfrc_actuator, t.dof, out=efforts)
         np.take(d.qfrc_gravcomp, t.dof, out=self._joint_buffer)
         efforts += self._joint_buffer
