@@ -28,6 +28,7 @@ QUICK_ARGS: dict[str, list[str]] = {
     "bench_recorder": ["--seconds", "10"],
     "bench_scene": ["--quick"],
     "bench_task": ["--quick"],
+    "bench_motion": ["--quick"],
 }
 
 
