@@ -11,6 +11,7 @@ Topics published:
       compensation) at ``joint_state_rate`` Hz of simulated time (1 kHz: every step);
   ``/clock`` (rosgraph_msgs/Clock) at ``clock_rate`` Hz of simulated time, for nodes on
       ``use_sim_time``; it never runs backwards (a reset restarts the physics, not time);
+      every stamp the node publishes (but the status's) is this simulated time;
   ``/sim/object_poses`` (tf2_msgs/TFMessage; the true pose of each movable object,
       frame_id the root frame) at ``object_pose_rate`` Hz of simulated time;
   ``/sim/status`` (tmkit_interfaces/SimulationStatus; real-time factor, mode, steps) at
