@@ -51,6 +51,10 @@ class Simulation:
         self.model = model
         self.m = copy.copy(model.mj_model)
         self.data = mujoco.MjData(self.m)
+        # Views of MjData's arrays, taken once (each attribute access makes a new view).
+        d = self.data
+        self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
+        self._qfrc_actuator, self._qfrc_gravcomp = d.qfrc_actuator, d.qfrc_gravcomp
         tables = model.tables
         self._tables = tables
         variables = model.graph.variables
@@ -152,7 +156,7 @@ class Simulation:
         buffer += self._ctrl_buffer
         buffer *= t.multiplier
         buffer += t.offset
-        self.data.ctrl[t.actuator] = buffer
+        self._ctrl[t.actuator] = buffer
 
     # ------------------------------------------------------------------ stepping
     def step(self, steps: int = 1) -> None:
@@ -171,20 +175,20 @@ class Simulation:
     ) -> None:
         """Joint positions, velocities and efforts in ``joint_names`` order, into the
         given arrays (see the module docstring for their meaning)."""
-        t, d = self._tables, self.data
-        np.take(d.qpos, t.qpos, out=positions)
-        np.take(d.qvel, t.dof, out=velocities)
+        t = self._tables
+        self._qpos.take(t.qpos, out=positions)
+        self._qvel.take(t.dof, out=velocities)
         if not self._read_as_is:  # joints with an offset or a scale (URDF ones have none)
             positions -= self._read_offset
             positions *= self._read_scale
             velocities *= self._read_scale
-        np.take(d.qfrc_actuator, t.dof, out=efforts)
-        np.take(d.qfrc_gravcomp, t.dof, out=self._joint_buffer)
+        self._qfrc_actuator.take(t.dof, out=efforts)
+        self._qfrc_gravcomp.take(t.dof, out=self._joint_buffer)
         efforts += self._joint_buffer
 
     def read_objects(self, poses: FloatArray) -> None:
         """Object poses (rows x y z qx qy qz qw, root frame) in ``object_names`` order."""
-        np.take(self.data.qpos, self._object_qpos, out=poses)
+        self._qpos.take(self._object_qpos, out=poses)
 
     def object_velocity(self, name: str) -> FloatArray:
         """Linear and angular velocity of an object (6,), m/s and rad/s (a new array)."""
