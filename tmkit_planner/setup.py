@@ -17,6 +17,8 @@ setup(
     description="The planner node.",
     license="BSD-3-Clause",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": [
+            "planner_node = tmkit_planner.node:main",
+        ],
     },
 )
