@@ -171,19 +171,23 @@ def run(args: argparse.Namespace) -> int:
     reporter = Reporter(err, args.verbose)
     cancel = CancelToken()
     box: dict[str, object] = {}
+    finished = threading.Event()
 
     def work() -> None:
         try:
             box["result"] = plan_run(problem, options, cancel=cancel, progress=reporter)
         except BaseException as error:  # handed to the main thread, which raises it
             box["error"] = error
+        finally:
+            finished.set()
 
-    worker = threading.Thread(target=work, name="tmkit-plan", daemon=True)
-    worker.start()
+    # An Event, not Thread.join: a KeyboardInterrupt inside join() can leave the thread
+    # object believing it has ended.
+    threading.Thread(target=work, name="tmkit-plan", daemon=True).start()
     interrupted = False
-    while worker.is_alive():
+    while not finished.is_set():
         try:
-            worker.join(0.1)
+            finished.wait(0.1)
         except KeyboardInterrupt:
             interrupted = True
             cancel.cancel()

@@ -173,9 +173,8 @@ class TaskMotionLoop:
             with self.cancel.on_cancel(self.session.cancel):
                 return self._loop()
         except _StopError as stop:
-            return LoopResult(
-                stop.outcome, stop.message + self._last_failures(), failures=tuple(self.failures)
-            )
+            why = "" if stop.outcome is Outcome.CANCELED else self._last_failures()
+            return LoopResult(stop.outcome, stop.message + why, failures=tuple(self.failures))
         except MotionCancelledError:
             return LoopResult(Outcome.CANCELED, "canceled", failures=tuple(self.failures))
 
