@@ -15,9 +15,10 @@ control:
     end_effectors: ["end_effector_grasp", "left_end_effector_grasp"]
     gripper_joints: ["r_gripper_l_finger_joint", "l_gripper_l_finger_joint"]
     gripper_speed: 0.05
-    acceleration_limit: 8.0      # rad/s² (m/s²) for every joint (URDF has none)
+    acceleration_limit: 4.0      # rad/s² (m/s²) for every joint (URDF has none); the simulated
+                                 # Baxter's servos track within ~2 mrad at this (8: ~11 mrad)
     velocity_scale: 1.0          # fraction of the URDF velocity limits used
-    speed_scale: 1.0             # timing of untimed plan motions, fraction of the limits
+    speed_scale: 0.5             # timing of untimed plan motions, fraction of the limits
     state_timeout: 0.020         # s without a joint state before holding (a fault)
     # Default tolerances (a goal's own values win; 0 there means these).
     start_tolerance: 0.05        # rad: plan start vs measured
@@ -33,7 +34,7 @@ control:
     correction_limit: 0.05       # m: objects farther than this from the plan are not grasped
     correction_ramp: 0.8         # fraction of an approach over which the correction blends in
     grasp_tolerance: 0.01        # m: object in the hand vs where the plan holds it
-    drop_tolerance: 0.02         # m: a held object drifting this far has slipped
+    drop_tolerance: 0.05         # m: a held object this far from where it was held has left the hand
     # The loop thread: busy-wait before each deadline (s), SCHED_FIFO priority (0 = do not
     # ask; refused silently where not permitted), the interpreter's switch interval (s).
     busy_wait: 0.00005

@@ -93,7 +93,8 @@ def test_update_allocates_nothing() -> None:
     arm = ArmKinematics(graph, joints, "ee")
     q = random_q(joints, np.random.default_rng(1))
     pose, jacobian = arm.T_world_tip, arm.jacobian
-    arm.update(q)
+    for _ in range(50):
+        arm.update(q)  # numpy's first-call caches (einsum)
     tracemalloc.start()
     start = tracemalloc.get_traced_memory()[0]
     tracemalloc.reset_peak()
@@ -102,5 +103,5 @@ def test_update_allocates_nothing() -> None:
     current, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     assert arm.T_world_tip is pose and arm.jacobian is jacobian
-    assert current - start < 2048  # numpy's one-time caches (einsum), not growth
+    assert current - start < 1024
     assert peak - start < 8192 < q.nbytes

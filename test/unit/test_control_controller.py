@@ -165,3 +165,35 @@ def test_tick_allocates_nothing_while_a_segment_runs() -> None:
     assert controller.status.state is SegmentState.RUNNING
     assert current - before < 2048
     assert peak - before < 8192 < q.nbytes
+
+
+def test_offsets_are_free_held_or_decayed() -> None:
+    from tmkit.control.segment import OffsetMode, WorkspaceTask
+    from tmkit.scene.transforms import from_translation_rpy
+
+    rig = Rig()
+    controller = rig.controller
+    still = ARM_HOME.copy()
+
+    def segment(offset, task=None, seconds=0.5):
+        start = controller.status.reference[:7].copy()
+        spec = trajectory_spec(ARM_JOINTS, [start, still], times=[0.0, seconds])
+        motion = build_motion(spec, rig.joints, interpolation=Interpolation.QUINTIC)
+        return Segment(motion, np.array([1.0]), np.array([1.0]), 1.0, offset, task)
+
+    # A task moves the command off the reference (the hand 2 cm over) ...
+    task = WorkspaceTask(0, C_left=from_translation_rpy((0.0, 0.02, 0.0)), ramp=0.0)
+    controller.submit(segment(OffsetMode.FREE, task))
+    rig.run(1.5)
+    offset = controller.tracker.command.positions[:7] - controller.status.reference[:7]
+    assert np.abs(offset).max() > 0.01
+    # ... a held segment keeps that offset ...
+    controller.submit(segment(OffsetMode.HOLD))
+    rig.run(1.0)
+    held = controller.tracker.command.positions[:7] - controller.status.reference[:7]
+    np.testing.assert_allclose(held, offset, atol=1e-9)
+    # ... and a decaying one takes the command back onto the reference.
+    controller.submit(segment(OffsetMode.DECAY))
+    rig.run(1.0)
+    back = controller.tracker.command.positions[:7] - controller.status.reference[:7]
+    assert np.abs(back).max() < 1e-9

@@ -59,13 +59,14 @@ def test_without_workspace_rows_it_tracks_the_reference() -> None:
     )
 
 
-def test_an_unfinished_solve_falls_back_to_the_clipped_reference() -> None:
-    qp = CorrectionQP(3, settings=QPSettings(max_iterations=1))
-    v_ref = np.array([2.0, -0.5, 0.0])
-    lo, hi = np.full(3, -1.0), np.full(3, 1.0)
-    x = qp.solve(np.eye(6, 3), np.ones(6), np.full(6, 100.0), v_ref, lo, hi)
-    assert qp.failures == 1
-    np.testing.assert_array_equal(x, [1.0, -0.5, 0.0])
+def test_an_unfinished_solve_falls_back_to_projected_gradient() -> None:
+    rng = np.random.default_rng(4)
+    qp = CorrectionQP(7, settings=QPSettings(max_iterations=1, fallback_iterations=5000))
+    data = problem(rng, 7)
+    x = qp.solve(*data).copy()
+    assert qp.failures == 1 and qp.last_failure is not None
+    expected, _, _ = reference_solution(*data, qp.settings.regularization)
+    np.testing.assert_allclose(x, expected, atol=1e-3)
 
 
 def test_bad_settings_are_errors() -> None:

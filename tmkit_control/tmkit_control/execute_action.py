@@ -82,7 +82,7 @@ class ExecuteServer:
 
     def execute(self, handle: Any) -> Execute.Result:
         node = self.node
-        started = time.monotonic()
+        started = node.now()
         result = Execute.Result()
         token = node.slot.claim("execute")
         if token is None:
@@ -149,7 +149,7 @@ class ExecuteServer:
         last_feedback = 0.0
         canceled = False
         while True:
-            now = time.monotonic()
+            now = node.now()
             directives = []
             if handle.is_cancel_requested and not canceled:
                 canceled = True
@@ -166,7 +166,7 @@ class ExecuteServer:
                     return directive
             if machine.finished is not None:
                 return machine.finished
-            if now - last_feedback >= FEEDBACK_PERIOD:
+            if abs(now - last_feedback) >= FEEDBACK_PERIOD:
                 last_feedback = now
                 handle.publish_feedback(self._feedback(machine))
             time.sleep(ADVANCE_PERIOD)
@@ -212,7 +212,7 @@ class ExecuteServer:
     ) -> Execute.Result:
         result.error_code = int(code)
         result.error_string = message
-        result.duration = time.monotonic() - started
+        result.duration = self.node.now() - started
         if code is ResultCode.SUCCESSFUL:
             handle.succeed()
             self.node.get_logger().info(f"plan executed in {result.duration:.2f} s")

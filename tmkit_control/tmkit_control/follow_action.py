@@ -61,7 +61,7 @@ class FollowServer:
         reference = node.controller.status.reference[indices].copy()
         start = self._start_time(goal)
         if start > 0.0 and spec.times is not None:
-            now = node.get_clock().now().nanoseconds * 1e-9
+            now = node.ros_clock.now().nanoseconds * 1e-9
             if start + float(spec.times[-1]) < now:
                 raise GoalRejectedError(
                     f"the trajectory's header stamp {start:.3f} s plus its duration "
@@ -110,7 +110,7 @@ class FollowServer:
             return self._end(handle, result, ResultCode.INVALID_GOAL, "a plan is running")
         try:
             start = self._start_time(goal)
-            while start > 0.0 and node.get_clock().now().nanoseconds * 1e-9 < start:
+            while start > 0.0 and node.ros_clock.now().nanoseconds * 1e-9 < start:
                 if handle.is_cancel_requested:
                     return self._end(handle, result, ResultCode.CANCELED, "canceled before start")
                 time.sleep(POLL_PERIOD)
@@ -190,7 +190,7 @@ class FollowServer:
         q, v = node.measured()
         desired = node.controller.status.reference[idx].copy()
         feedback = FollowJointTrajectory.Feedback()
-        feedback.header.stamp = node.get_clock().now().to_msg()
+        feedback.header.stamp = node.ros_clock.now().to_msg()
         feedback.joint_names = [node.joints.names[i] for i in idx]
         feedback.desired = point_msg(desired)
         feedback.actual = point_msg(q[idx], v[idx])

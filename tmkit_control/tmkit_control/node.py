@@ -86,6 +86,11 @@ class ControlNode(Node):
             context=self.context,
             parameter_overrides=[Parameter("use_sim_time", value=self.sim_time)],
         )
+        # One /clock subscription is enough (each costs interpreter time at 1 kHz): the
+        # io node's. Everything here tells time by ``ros_clock``.
+        self.ros_clock = self.io.get_clock()
+        if self.sim_time:
+            self.set_parameters([Parameter("use_sim_time", value=False)])
         self.get_scene = self.create_client(
             GetScene, "/scene/get_scene", callback_group=self.actions
         )
@@ -127,6 +132,7 @@ class ControlNode(Node):
         self._tags = itertools.count(1)
         self._tag_lock = threading.Lock()
         self._q = np.zeros(n)  # the loop's copy of the measured state
+        self._qp_failures = 0
         period = 1.0 / p.rate
         capacity = int(max(p.statistics_period, 1.0) / period * 1.5) + 64
         self.statistics = LoopStatistics(period, capacity)
@@ -247,6 +253,12 @@ class ControlNode(Node):
         self.output.close()
         self.io.destroy_node()
 
+    def now(self) -> float:
+        """The time goals run on, s: the ROS clock on sim time, else the monotonic clock."""
+        if self.sim_time:
+            return self.ros_clock.now().nanoseconds * 1e-9
+        return time.monotonic()
+
     def next_tags(self, count: int) -> int:
         """The first of ``count`` fresh segment tags."""
         with self._tag_lock:
@@ -272,15 +284,20 @@ class ControlNode(Node):
         """Sim time without new states: a fault once the simulation clock has moved on."""
         if not self.controller.initialized:
             return
-        now = self.get_clock().now().nanoseconds * 1e-9
+        # The io node's clock: its /clock arrives on the same thread as the states, so
+        # the two are compared in the order they came.
+        now = self.ros_clock.now().nanoseconds * 1e-9
         age = now - self.state.stamp
-        if age > self.params.state_timeout:
+        # Lost only if none has arrived for as long on the wall clock too: a state that is
+        # merely behind the clock in this process's queues is not lost.
+        waited = time.monotonic() - self.state.arrival
+        if age > self.params.state_timeout and waited > self.params.state_timeout:
             self.state.read(self._q)
             command = self.controller.tick(now, 1.0 / self.params.rate, self._q, age)
             self.output.write(command.positions, command.velocities)
 
     def _publish_command(self, positions: np.ndarray, velocities: np.ndarray, _seq: int) -> None:
-        sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
+        sec, nanosec = divmod(self.ros_clock.now().nanoseconds, 1_000_000_000)
         self.command_pub.publish(self._command_bytes.message(sec, nanosec, positions, velocities))
 
     # ------------------------------------------------------------ inputs
@@ -311,7 +328,7 @@ class ControlNode(Node):
         q, v = self.measured()
         reference = status.reference.copy()
         msg = ControllerState()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = self.ros_clock.now().to_msg()
         msg.joint_names = list(self.joints.names)
         msg.reference = point_msg(reference)
         msg.feedback = point_msg(q, v)
@@ -337,8 +354,16 @@ class ControlNode(Node):
 
     def _publish_statistics(self) -> None:
         summary = self.statistics.summary()
+        failures = sum(arm.qp.failures for arm in self.controller.tracker.arms)
+        if failures > self._qp_failures:
+            self.get_logger().warning(
+                f"the correction QP did not solve {failures - self._qp_failures} times in the "
+                f"last {summary.window:.1f} s (the clipped joint reference was used instead; "
+                f"last status {[str(a.qp.last_failure) for a in self.controller.tracker.arms]})"
+            )
+            self._qp_failures = failures
         self.statistics_pub.publish(
-            statistics_msg(summary, self.get_clock().now().to_msg(), self.loop.scheduling)
+            statistics_msg(summary, self.ros_clock.now().to_msg(), self.loop.scheduling)
         )
 
 

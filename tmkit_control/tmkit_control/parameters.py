@@ -25,14 +25,14 @@ class ControlParameters:
     gripper_open: tuple[float, ...] = ()
     gripper_closed: tuple[float, ...] = ()
     gripper_speed: float = 0.05
-    acceleration_limit: float = 8.0
+    acceleration_limit: float = 4.0
     velocity_scale: float = 1.0
     state_timeout: float = 0.020
     start_tolerance: float = 0.05
     path_tolerance: float = 0.1
     goal_tolerance: float = 0.01
     goal_time_tolerance: float = 1.0
-    speed_scale: float = 1.0
+    speed_scale: float = 0.5
     workspace_gain: float = 20.0
     position_weight: float = 100.0
     orientation_weight: float = 10.0
@@ -40,7 +40,7 @@ class ControlParameters:
     correction_limit: float = 0.05
     correction_ramp: float = 0.8
     grasp_tolerance: float = 0.01
-    drop_tolerance: float = 0.02
+    drop_tolerance: float = 0.05
     busy_wait: float = 5e-5
     realtime_priority: int = 80
     switch_interval: float = 1e-4

@@ -4,8 +4,9 @@ loop does; SCHED_FIFO where the system allows it (silently not, where it does no
 
 In sim time (``use_sim_time``, e.g. a lockstep simulation) the loop is instead driven
 by joint-state arrivals: each new state is one tick, at the state's stamp, ahead by
-the simulation's step. A state that does not come within ``state_timeout`` of wall
-time while the simulation clock advances is a fault as in wall time.
+the simulation's step. States are lost when none has come for ``state_timeout`` while
+the simulation clock moved on by as much (a stopped lockstep simulation is no fault:
+its time stands still too).
 
 The body of a tick is ``tick(now, dt) -> None`` given by the node; the thread records
 the period and execution time of each cycle into the loop statistics.
@@ -111,6 +112,7 @@ class ArrivalLoop:
         step: float,
         idle_tick: Callable[[], None],
         poll: float = 0.005,
+        priority: int = 0,
         name: str = "control-loop",
     ) -> None:
         self._arrived = arrived
@@ -120,6 +122,7 @@ class ArrivalLoop:
         self._step = step
         self._idle_tick = idle_tick
         self._poll = poll
+        self._priority = priority
         self._running = False
         self.scheduling = "driven by joint states (sim time)"
         self.failure: str | None = None
@@ -136,6 +139,9 @@ class ArrivalLoop:
             self._thread.join(timeout)
 
     def _run(self) -> None:
+        if self._priority > 0:
+            scheduling = try_realtime_priority(self._priority)
+            self.scheduling = f"driven by joint states (sim time); {scheduling}"
         clock = time.monotonic
         last_stamp = None
         previous = clock()

@@ -159,6 +159,9 @@ class Controller:
                 self._check_tolerances(segment, q, now - self._t0)
             if segment.offset is OffsetMode.FREE:
                 inp.free_offset = True
+            elif segment.offset is OffsetMode.HOLD:
+                inp.free_offset = False
+                np.copyto(inp.offset, self._offset_start)
             else:
                 inp.free_offset = False
                 np.multiply(self._offset_start, 1.0 - smoothstep(progress), out=inp.offset)

@@ -14,6 +14,8 @@ Per item:
   ``grasp_tolerance`` of where the plan holds it; where it is not measured, fingers
   that stopped short of closing on nothing;
 - a release opens the fingers, waits until they rest, and asks for the reparent;
+- the motion right after a grasp or release keeps the offset the correction built up
+  (the hand is still at the object); later motions take it back to the plan's path;
 - a plain reparent only asks for it.
 
 While an object is held it must stay in the hand (``drop_tolerance``). Any failure
@@ -61,7 +63,9 @@ class ExecutionSettings:
     grasp_tolerance: float = 0.01  # m, object position in the hand vs the plan's
     object_timeout: float = 1.0  # s to see the object held after the reparent
     finger_gap: float = 0.002  # closed on nothing: fingers within this of fully closed
-    drop_tolerance: float = 0.02  # m, a held object drifting this far has slipped
+    drop_tolerance: float = (
+        0.05  # m, a held object this far from where it was held has left the hand
+    )
     reparent_timeout: float = 5.0
 
 
@@ -261,16 +265,36 @@ class PlanExecution:
                         )
             else:
                 held = self._held.get(approach.frame)
-                if held is not None:
+                measured = sensing.object_pose(approach.frame)
+                if held is not None and measured is not None:
+                    # How the hand holds it now (it may have shifted since the grasp).
+                    in_hand = inverse(sensing.end_effector_pose(held[0])) @ measured
+                    C_right = approach.T_ee_object @ inverse(in_hand)
+                elif held is not None:
                     C_right = approach.T_ee_object @ inverse(held[1])
             self._task = WorkspaceTask(approach.gripper, C_left, C_right, s.correction_ramp)
-        return [self._run(item.motion, self._task, item.arm, s.path_tolerance, s.goal_tolerance)]
+        # Right after a grasp or release the hand is still at the object: keep the
+        # correction's offset there; later motions take it back to the plan.
+        previous = self.program.items[self._index - 1] if self._index > 0 else None
+        after_gripper = (
+            isinstance(previous, ReparentItem) and previous.kind is not ReparentKind.PLAIN
+        )
+        offset = OffsetMode.HOLD if after_gripper else OffsetMode.DECAY
+        return [
+            self._run(item.motion, self._task, item.arm, s.path_tolerance, s.goal_tolerance, offset)
+        ]
 
     def _run(
-        self, motion: Motion, task: WorkspaceTask | None, arm: int, path: float, goal: float
+        self,
+        motion: Motion,
+        task: WorkspaceTask | None,
+        arm: int,
+        path: float,
+        goal: float,
+        offset: OffsetMode = OffsetMode.DECAY,
     ) -> RunSegment:
         self._tag += 1
-        offset = OffsetMode.FREE if task is not None else OffsetMode.DECAY
+        offset = OffsetMode.FREE if task is not None else offset
         goal_time = self.settings.goal_time if math.isfinite(goal) else math.inf
         segment = Segment(
             motion, np.array([path]), np.array([goal]), goal_time, offset, task, arm, self._tag
@@ -386,7 +410,7 @@ class PlanExecution:
             if drift > self.settings.drop_tolerance:
                 return self._fail(
                     ResultCode.GRASP_FAILED,
-                    f"{frame} slipped out of the {self.gripper_names[gripper]} gripper "
+                    f"{frame} fell out of the {self.gripper_names[gripper]} gripper "
                     f"({drift * 100:.1f} cm from where it was held)",
                 )
         return []

@@ -16,8 +16,10 @@ triangle (structural zeros kept), so its pattern never changes and every tick is
 data update. Working in velocities (rad/s) rather than per-tick increments keeps the
 numbers near 1, where the solver's tolerances are meant to work.
 
-Should Clarabel not solve (iteration or time limit: a guard against pathological data), the
-answer is ``v_ref`` clipped into the box, and ``failures`` counts it.
+Should Clarabel not solve (iteration or time limit: a guard against pathological data),
+projected gradient on the same problem gives the answer (from ``v_ref`` clipped into the
+box, a fixed number of steps of length 1/L, L a Gershgorin bound of P's largest
+eigenvalue), and ``failures`` counts it.
 """
 
 from __future__ import annotations
@@ -35,17 +37,24 @@ FloatArray = npt.NDArray[np.float64]
 
 @dataclass(frozen=True)
 class QPSettings:
-    """``regularization`` λ; solver tolerances; ``time_limit`` s per solve."""
+    """``regularization`` λ; solver tolerances; ``time_limit`` s per solve; steps of the
+    fallback."""
 
     regularization: float = 1e-4
     tolerance: float = 1e-7
     max_iterations: int = 50
-    time_limit: float = 0.02
+    time_limit: float = 0.05
+    fallback_iterations: int = 200
 
     def __post_init__(self) -> None:
         if not self.regularization >= 0.0:
             raise ControlError(f"the QP regularization must be ≥ 0, got {self.regularization}")
-        if not (self.tolerance > 0.0 and self.max_iterations > 0 and self.time_limit > 0.0):
+        if not (
+            self.tolerance > 0.0
+            and self.max_iterations > 0
+            and self.time_limit > 0.0
+            and self.fallback_iterations > 0
+        ):
             raise ControlError("QP tolerance, iteration and time limits must be above 0")
 
 
@@ -76,6 +85,9 @@ class CorrectionQP:
         self._weights_flat = self._weights.reshape(rows)
         self._JWt = self._JW.T
         self.x = np.zeros(k)
+        self._gradient = np.zeros(k)
+        self._H_abs = np.zeros((k, k))
+        self._row_sums = np.zeros(k)
         np.take(self._H_flat, self._upper, out=self._P_data, mode="clip")
         P = sparse.csc_matrix(
             (self._P_data.copy(), upper_rows[order], np.r_[0, np.cumsum(np.arange(1, k + 1))]),
@@ -104,6 +116,7 @@ class CorrectionQP:
         self.iterations = 0
         self.solves = 0
         self.failures = 0
+        self.last_failure: object = None  # Clarabel's status of the last failed solve
 
     def solve(
         self,
@@ -137,8 +150,24 @@ class CorrectionQP:
             np.clip(self.x, lo, hi, out=self.x)  # interior-point answers sit just inside
             self.iterations = solution.iterations
         else:
-            np.clip(v_ref, lo, hi, out=self.x)
+            self._projected_gradient(v_ref, lo, hi)
             self.failures += 1
             self.iterations = 0
+            self.last_failure = solution.status
         self.last_time = self._clock() - start
         return self.x
+
+    def _projected_gradient(self, v_ref: FloatArray, lo: FloatArray, hi: FloatArray) -> None:
+        """x ← the box-constrained minimizer of ½xᵀHx − (…)ᵀx by projected gradient
+        (H and q as set up for Clarabel; allocates nothing)."""
+        H, x, g, q = self._H, self.x, self._gradient, self._q
+        np.abs(H, out=self._H_abs)
+        np.sum(self._H_abs, axis=1, out=self._row_sums)
+        step = 1.0 / float(self._row_sums.max())
+        np.clip(v_ref, lo, hi, out=x)
+        for _ in range(self.settings.fallback_iterations):
+            np.matmul(H, x, out=g)
+            np.add(g, q, out=g)
+            np.multiply(g, step, out=g)
+            np.subtract(x, g, out=x)
+            np.clip(x, lo, hi, out=x)

@@ -9,7 +9,9 @@ offset ``δ = q_c − q_ref`` that the workspace correction builds up. During a 
 with a workspace task the offset is *free* (the joint term follows the reference's
 increments and the workspace term moves the end effector onto its corrected target);
 during any other motion it *decays*: from its value at the segment's start to zero
-along the segment's progress, so later motions run where the plan put them.
+along the segment's progress, so later motions run where the plan put them; or it is
+*held* (the motion right after a grasp or a release, while the hand is still at the
+object: moving it sideways there would drag it over the table or knock it over).
 """
 
 from __future__ import annotations
@@ -28,8 +30,9 @@ FloatArray = npt.NDArray[np.float64]
 
 
 class OffsetMode(enum.Enum):
-    FREE = "free"
-    DECAY = "decay"
+    FREE = "free"  # the workspace task moves the command off the reference
+    DECAY = "decay"  # back to the reference along the segment
+    HOLD = "hold"  # kept as it is (e.g. lifting what was just grasped)
 
 
 def smoothstep(x: float) -> float:
