@@ -255,11 +255,11 @@ class PlanExecution:
                 measured = sensing.object_pose(approach.frame)
                 if measured is not None:
                     C_left = measured @ inverse(approach.T_world_object)
-                    offset = float(np.linalg.norm(C_left[:3, 3]))
-                    if offset > s.correction_limit:
+                    off = float(np.linalg.norm(C_left[:3, 3]))
+                    if off > s.correction_limit:
                         return self._fail(
                             ResultCode.GRASP_FAILED,
-                            f"{approach.frame} is {offset * 100:.1f} cm from where the plan "
+                            f"{approach.frame} is {off * 100:.1f} cm from where the plan "
                             f"assumed it, beyond the correction limit "
                             f"{s.correction_limit * 100:.1f} cm",
                         )
