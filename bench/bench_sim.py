@@ -87,6 +87,7 @@ def build_figures(rows: list[tuple[str, str, str]], work: Path, runs: int) -> No
     from tmkit.scene.compose import load_scene
     from tmkit.sim import SimOptions, build_model
 
+    load_scene([SCENE], load_meshes=False)  # imports and the OS's file cache warm
     load = repeat(lambda: load_scene([SCENE], load_meshes=False), runs)
     rows.append(("scene load (URDF + scene files, no meshes)", "-", fmt_time(load, "s")))
     graph = load_scene([SCENE], load_meshes=False)
