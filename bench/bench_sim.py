@@ -139,7 +139,7 @@ def step_figures(rows: list[tuple[str, str, str]], work: Path, seconds: float) -
     rows.append(
         (
             "step rate headless, model alone (1 ms steps)",
-            ">= 20x real time",
+            "- (notes: 26-28x idle)",
             f"{alone:.1f}x real time ({alone * 1000:.0f} steps/s)",
         )
     )
