@@ -61,6 +61,10 @@ class LoopResult:
     failures: tuple[str, ...] = ()
 
 
+def _ignore_operator(operator: Operator, index: int) -> None:
+    """What the refiner calls after the run."""
+
+
 class _StopError(Exception):
     """Ends the loop with an outcome (internal)."""
 
@@ -177,6 +181,10 @@ class TaskMotionLoop:
             return LoopResult(stop.outcome, stop.message + why, failures=tuple(self.failures))
         except MotionCancelledError:
             return LoopResult(Outcome.CANCELED, "canceled", failures=tuple(self.failures))
+        finally:
+            # The refiner calls back into the loop: drop that reference cycle now, so that
+            # the run's scene graphs, models and cache are freed when the caller drops it.
+            self.refiner.before_operator = _ignore_operator
 
     def _loop(self) -> LoopResult:
         horizon: int | None = None
