@@ -138,7 +138,7 @@ def sussman_nodes(node_env, processes, tmp_path, client) -> NodeProcess:
     return planner
 
 
-def check_plan(result: Any, start_scene: Path, goal_scene: Path) -> None:
+def check_plan(result: Any, start_scene: Path, goal_scene: Path, goal_fact: str) -> None:
     """The plan of a result is valid for the task and passes the independent re-check."""
     from tmkit.motion import verify_segment
     from tmkit.scene.compose import load_scene
@@ -154,7 +154,7 @@ def check_plan(result: Any, start_scene: Path, goal_scene: Path) -> None:
     task = task_problem(domain, semantics, scene, config, goal_scene=goal)
     operators = [_operator(a, task) for a in plan.actions]
     assert validate(task, operators).valid
-    assert "(:goal" in result.task_facts and "front_table__-2__-2" in result.task_facts
+    assert "(:goal" in result.task_facts and goal_fact in result.task_facts
     # the re-check, replaying the reparents; the fingers may touch the block the action
     # moves (the grasp's contacts, which the semantics allow for those motions)
     for step in plan.steps:
@@ -189,7 +189,12 @@ def _operator(action: str, task: Any) -> Operator:
 
 def test_the_sussman_anomaly_through_the_node(sussman_nodes, client) -> None:
     result = client.plan(domain="sussman")
-    check_plan(result, SUSSMAN / "sussman-start.robray", SUSSMAN / "sussman-goal.robray")
+    check_plan(
+        result,
+        SUSSMAN / "sussman-start.robray",
+        SUSSMAN / "sussman-goal.robray",
+        "(= (POSITION block_c) front_table__-2__-2)",
+    )
     actions = [s.action for s in result.plan.steps]
     assert actions[0] == "UNSTACK block_c block_a" and actions[-1] == "STACK block_a block_b"
     assert result.plan.domain == "sussman" and result.plan.scene_revision == 1
@@ -316,17 +321,5 @@ def test_blocksworld_through_the_node(node_env, processes, tmp_path, client) -> 
     processes.append(planner)
     client.wait_ready(planner)
     result = client.plan(domain="blocks", problem="blocks-4")
-    assert result.error_code == 0, result.error_message
-    plan = parse_plan(result.plan_text)
-    from tmkit.scene.compose import load_scene
-
-    start = load_scene([BLOCKS / "blocks-4-start.robray"], load_meshes=False)
-    goal = load_scene([BLOCKS / "blocks-4-goal.robray"], load_meshes=False)
-    task = task_problem(
-        parse_domain_file(DOMAIN),
-        load_semantics(BLOCKS / "semantics.py"),
-        start,
-        start.variables.default(),
-        goal_scene=goal,
-    )
-    assert validate(task, [_operator(a, task) for a in plan.actions]).valid
+    start, goal = BLOCKS / "blocks-4-start.robray", BLOCKS / "blocks-4-goal.robray"
+    check_plan(result, start, goal, "(= (POSITION block_d) block_a)")

@@ -117,6 +117,7 @@ class Reporter:
         self.verbose = verbose
         self.last_plans = -1
         self.last_phase: object = None
+        self.last_action = ""
 
     def __call__(self, progress: Progress) -> None:
         if self.live:
@@ -128,8 +129,10 @@ class Reporter:
             or progress.note.startswith("failed")
             or (progress.task_plans != self.last_plans and progress.note.startswith("plan"))
             or progress.phase != self.last_phase
+            or (progress.action and progress.action != self.last_action)
         )
         self.last_plans, self.last_phase = progress.task_plans, progress.phase
+        self.last_action = progress.action
         if notable:
             print(progress.line(), file=self.stream, flush=True)
 
