@@ -1,8 +1,7 @@
 # The default TMKit node graph: `tmkit launch` (no FILE) starts it, and so does
 #   ros2 launch launch/graph.launch.py            (on a full ROS 2 install)
 # Every key is described in src/tmkit/launch/graph_file.py. Paths are relative to this
-# file. The nodes of the other layers (scene, planner, controller, simulator) join this
-# file as their packages gain executables.
+# file. The nodes: recorder, scene, sim (the MuJoCo Baxter), control (1 kHz), planner.
 shutdown:
   sigint_timeout: 5.0    # s after SIGINT before SIGTERM
   sigterm_timeout: 5.0   # s after SIGTERM before SIGKILL
@@ -32,4 +31,39 @@ nodes:
       services: [/scene/get_scene, /scene/apply_reparent]
       timeout: 60.0
     restart: {policy: on-failure, max_restarts: 3, backoff: 1.0, backoff_max: 10.0}
+    required: true
+
+  # The MuJoCo simulation standing in for the Baxter: /joint_states at 1 kHz, /clock,
+  # the true object poses; takes /joint_commands; grasps follow the scene's reparents.
+  - name: sim
+    package: tmkit_sim
+    executable: sim_node
+    param_files: [../sim_node.yaml]
+    ready:
+      services: [/sim/reset]
+      topics: [/joint_states]
+      timeout: 180.0   # a cold start converts the robot's meshes (cached afterwards)
+    required: true
+
+  # The 1 kHz controller: executes plans (/control/execute) and joint trajectories
+  # (/control/follow_joint_trajectory) with the QP correction layer.
+  - name: control
+    package: tmkit_control
+    executable: control_node
+    param_files: [../control_node.yaml]
+    ready:
+      actions: [/control/execute, /control/follow_joint_trajectory]
+      timeout: 120.0
+    required: true
+
+  # The task-motion planner: serves /planner/plan for the domains registered in
+  # config/planner_domains.yaml.
+  - name: planner
+    package: tmkit_planner
+    executable: planner_node
+    param_files: [../planner_node.yaml]
+    after: [scene]
+    ready:
+      actions: [/planner/plan]
+      timeout: 120.0
     required: true

@@ -48,11 +48,16 @@ def config_dir() -> Path:
 class DemoRun:
     """What the stages share: the output directory, the ROS node, and the results."""
 
+    spec: Any
     out: Path
     node: Any
     executor: Any
     summary: list[tuple[str, str]] = field(default_factory=list)
     timings: list[tuple[str, float]] = field(default_factory=list)
+    scene: Any = None  # tmkit_interfaces/SceneGraph at the start
+    robot_description: str = ""
+    plan_result: Any = None  # tmkit_interfaces/action/Plan result
+    execute_result: Any = None  # tmkit_interfaces/action/Execute result
 
 
 class StageError(TmkitError):
@@ -81,6 +86,7 @@ def stage_scene(run: DemoRun) -> None:
         raise StageError("the scene node does not offer /scene/get_scene")
     response = _wait_future(run, client.call_async(GetScene.Request()), 30.0, "/scene/get_scene")
     scene = response.scene
+    run.scene, run.robot_description = scene, response.robot_description
     joints = [f for f in scene.frames if f.joint_type != 0]
     movable = [f.name for f in scene.frames if any("moveable" in g.types for g in f.geometry)]
     lines = [
@@ -95,7 +101,119 @@ def stage_scene(run: DemoRun) -> None:
     run.summary.append(("scene", f"{len(scene.frames)} frames, {len(movable)} movable objects"))
 
 
-STAGES: dict[str, Callable[[DemoRun], None]] = {"scene": stage_scene}
+PHASES = {0: "setup", 1: "task", 2: "motion", 3: "verify"}
+
+
+def _action(run: DemoRun, kind: Any, name: str) -> Any:
+    from rclpy.action import ActionClient
+
+    client = ActionClient(run.node, kind, name)
+    if not client.wait_for_server(timeout_sec=30.0):
+        raise StageError(f"no action server {name}")
+    return client
+
+
+def _send(run: DemoRun, client: Any, goal: Any, name: str, timeout: float, feedback: Any) -> Any:
+    handle = _wait_future(
+        run, client.send_goal_async(goal, feedback_callback=feedback), 30.0, f"{name} (goal)"
+    )
+    if not handle.accepted:
+        raise StageError(f"{name} rejected the goal")
+    try:
+        return _wait_future(run, handle.get_result_async(), timeout, f"{name} (result)").result
+    except StageError:
+        _wait_future(run, handle.cancel_goal_async(), 10.0, f"{name} (cancel)")
+        raise
+
+
+def stage_plan(run: DemoRun) -> None:
+    """Ask the planner node for the plan; write the plan file and the task facts."""
+    from tmkit_interfaces.action import Plan
+
+    request = run.spec.plan
+    client = _action(run, Plan, "/planner/plan")
+    goal = Plan.Goal(domain=request.domain, problem=request.problem, goal_scene=request.goal_scene)
+    shown: dict[str, Any] = {"at": 0.0, "phase": None}
+
+    def feedback(message: Any) -> None:
+        f = message.feedback
+        now = time.monotonic()
+        if f.phase != shown["phase"] or now - shown["at"] >= 1.0:
+            shown.update(at=now, phase=f.phase)
+            action = f"; refining {f.current_action}" if f.current_action else ""
+            say(
+                f"  {f.phase_name:6s} horizon {f.horizon}, task plans {f.task_plans}, "
+                f"operators refined {f.operators_refined} (failed {f.operators_failed}), "
+                f"{f.elapsed:.1f} s{action}"
+            )
+
+    result = _send(run, client, goal, "/planner/plan", request.timeout, feedback)
+    if result.error_code != 0:
+        raise StageError(f"the planner answered {result.error_code}: {result.error_message}")
+    run.plan_result = result
+    (run.out / "plan.tmp").write_text(result.plan_text)
+    (run.out / "facts.pddl").write_text(result.task_facts)
+    stats = result.statistics
+    actions = [step.action for step in result.plan.steps if step.action]
+    for i, action in enumerate(actions, start=1):
+        say(f"  {i:2d}. {action}")
+    run.summary += [
+        (
+            "plan time",
+            f"{stats.total_time:.2f} s (task {stats.task_time:.2f} s, "
+            f"motion {stats.motion_time:.2f} s)",
+        ),
+        (
+            "task plans tried",
+            f"{stats.task_plans} (refinements {stats.refinements_tried}, "
+            f"failed {stats.refinements_failed}, cache hits {stats.cache_hits})",
+        ),
+        ("plan", f"{len(actions)} actions, horizon {stats.horizon}: {run.out / 'plan.tmp'}"),
+    ]
+
+
+def stage_execute(run: DemoRun) -> None:
+    """Execute the plan through the control node; report progress and the outcome."""
+    from tmkit_interfaces.action import Execute
+
+    if run.plan_result is None:
+        raise StageError("there is no plan to execute (the demo lists no plan stage before it)")
+    client = _action(run, Execute, "/control/execute")
+    goal = Execute.Goal(plan=run.plan_result.plan)
+    shown = {"step": -1}
+
+    def feedback(message: Any) -> None:
+        f = message.feedback
+        if f.step != shown["step"]:
+            shown["step"] = f.step
+            say(f"  step {f.step + 1} of {f.step_count}: {f.action or '(motion)'}")
+
+    started = time.monotonic()
+    result = _send(run, client, goal, "/control/execute", 1800.0, feedback)
+    run.execute_result = result
+    if result.error_code != 0:
+        raise StageError(
+            f"execution failed with code {result.error_code} after {result.steps_completed} "
+            f"steps: {result.error_string}"
+        )
+    run.summary += [
+        (
+            "execution time",
+            f"{time.monotonic() - started:.1f} s ({result.duration:.1f} s of motion)",
+        ),
+        (
+            "tracking",
+            f"max joint error {result.max_tracking_error * 1e3:.1f} mrad, "
+            f"max workspace error {result.max_workspace_error * 1e3:.1f} mm",
+        ),
+    ]
+
+
+STAGES: dict[str, Callable[[DemoRun], None]] = {
+    "scene": stage_scene,
+    "plan": stage_plan,
+    "execute": stage_execute,
+}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -144,7 +262,7 @@ def _run_demo(spec: Any, out: Path) -> int:
         node = rclpy.create_node("tmkit_demo", context=context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        run = DemoRun(out=out, node=node, executor=executor)
+        run = DemoRun(spec=spec, out=out, node=node, executor=executor)
         run.timings.append(("launch", time.monotonic() - started))
         try:
             for stage in spec.stages:
