@@ -18,6 +18,7 @@ import os
 import sys
 import tempfile
 import threading
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
@@ -164,12 +165,21 @@ def run(args: argparse.Namespace) -> int:
     )
     err = sys.stderr
     print("# setup: loading the inputs", file=err, flush=True)
+    began = time.monotonic()
     problem = load_inputs(
         sort_inputs(args.files),
         start_plan=args.start,
         goal_scenes=args.goal,
         goal_facts=args.goal_fact,
         package_dirs=args.package_dir,
+    )
+    scene = problem.start_scene
+    print(
+        f"# setup: {len(scene)} frames, {len(scene.variables)} variables, semantics "
+        f"{problem.semantics.origin} ({problem.semantics.style}); "
+        f"loaded in {time.monotonic() - began:.1f} s",
+        file=err,
+        flush=True,
     )
     reporter = Reporter(err, args.verbose)
     cancel = CancelToken()
