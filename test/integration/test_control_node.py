@@ -156,9 +156,9 @@ def test_holding_following_rejecting_and_canceling(
 
     # 5. Loop statistics on sim time: a tick per joint state, the QP solved in each.
     probe.spin_until(lambda: len(statistics) >= 2, 10.0, "loop statistics")
-    window = statistics[-1]
+    window = max(statistics, key=lambda w: w.cycles)
     assert window.cycles > 100 and window.scheduling.startswith("driven by joint states (sim time)")
-    assert 0.0 < window.qp_p50 <= window.qp_p99
+    assert 0.0 < window.qp_p50 <= window.qp_p99 and statistics[-1].total_cycles > 1000
 
 
 def test_plans_rejected_with_the_reason(

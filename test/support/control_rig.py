@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from support.ros import REPO_ROOT, NodeProcess, start_node, wait_until
 
@@ -68,11 +69,15 @@ def start_rig(
         sim_args += ["-p", p]
     sim = start_node("tmkit_sim", "sim_node", env, log_dir, ros_args=sim_args)
     started.append(sim)
-    control_args = ["--params-file", str(CONTROL_YAML)]
-    if lockstep:
-        control_args += ["-p", "use_sim_time:=true"]
+    # Overrides in a second parameter file: a -p on the command line would lose to the
+    # node's own entry in the first one.
+    overrides: dict[str, Any] = {"use_sim_time": True} if lockstep else {}
     for p in control_params:
-        control_args += ["-p", p]
+        name, _, value = p.partition(":=")
+        overrides[name] = yaml.safe_load(value)
+    override_file = log_dir / "control_overrides.yaml"
+    override_file.write_text(yaml.safe_dump({"control": {"ros__parameters": overrides}}))
+    control_args = ["--params-file", str(CONTROL_YAML), "--params-file", str(override_file)]
     control = start_node("tmkit_control", "control_node", env, log_dir, ros_args=control_args)
     started.append(control)
     for process, marker in ((sim, SIM_READY), (control, CONTROL_READY)):
@@ -233,14 +238,19 @@ def neutral_goal(seconds: float = 4.0) -> Any:
     return goal
 
 
-def go_neutral(probe: ControlProbe, timeout: float = 120.0) -> None:
-    """Bring the robot to the neutral pose with open grippers (a trajectory goal)."""
-    handle = probe.send(probe.follow, neutral_goal())
-    if not handle.accepted:
-        raise RuntimeError("the neutral-pose goal was rejected")
-    result = probe.result(handle, timeout).result
-    if result.error_code != 0:
-        raise RuntimeError(f"the neutral-pose goal failed: {result.error_string}")
+def go_neutral(probe: ControlProbe, timeout: float = 120.0, attempts: int = 1) -> None:
+    """Bring the robot to the neutral pose with open grippers (a trajectory goal; tried
+    again from where it stopped, up to ``attempts`` times)."""
+    for attempt in range(attempts):
+        handle = probe.send(probe.follow, neutral_goal())
+        if not handle.accepted:
+            raise RuntimeError("the neutral-pose goal was rejected")
+        result = probe.result(handle, timeout).result
+        if result.error_code == 0:
+            return
+        if attempt + 1 == attempts:
+            raise RuntimeError(f"the neutral-pose goal failed: {result.error_string}")
+        probe.spin_for(1.0)
 
 
 # ---------------------------------------------------------------------------- planning

@@ -22,7 +22,6 @@ def test_mapping_by_name_and_completeness() -> None:
     assert state.read(q, v) > 0.0
     np.testing.assert_array_equal(q, [1.0, 2.0, 3.0])
     np.testing.assert_array_equal(v, [0.1, 0.2, 0.3])
-    assert state.arrived.is_set()
 
 
 def test_velocity_estimated_without_velocities() -> None:

@@ -110,7 +110,7 @@ class ExecuteServer:
 
     def _prepare(self, goal: Any) -> PlanExecution:
         node, p = self.node, self.node.params
-        if not node.controller.initialized:
+        if not node.loop.initialized:
             raise GoalRejectedError(
                 "no joint state yet: the controller does not know where the robot is",
                 ResultCode.STATE_LOST,
@@ -145,7 +145,7 @@ class ExecuteServer:
 
     def _run(self, handle: Any, machine: PlanExecution) -> Finish:
         node = self.node
-        controller = node.controller
+        loop = node.loop
         last_feedback = 0.0
         canceled = False
         while True:
@@ -154,12 +154,13 @@ class ExecuteServer:
             if handle.is_cancel_requested and not canceled:
                 canceled = True
                 directives += machine.cancel()
-            directives += machine.advance(now, controller.status, self.sensing)
+            status = loop.status(node.command_view)
+            directives += machine.advance(now, status, self.sensing)
             for directive in directives:
                 if isinstance(directive, RunSegment):
-                    controller.submit(directive.segment)
+                    loop.submit(directive.segment)
                 elif isinstance(directive, StopMotion):
-                    controller.request_stop()
+                    loop.request_stop()
                 elif isinstance(directive, CallReparent):
                     self._reparent(machine, directive)
                 elif isinstance(directive, Finish):
@@ -168,7 +169,7 @@ class ExecuteServer:
                 return machine.finished
             if abs(now - last_feedback) >= FEEDBACK_PERIOD:
                 last_feedback = now
-                handle.publish_feedback(self._feedback(machine))
+                handle.publish_feedback(self._feedback(machine, status))
             time.sleep(ADVANCE_PERIOD)
 
     def _reparent(self, machine: PlanExecution, directive: CallReparent) -> None:
@@ -194,8 +195,7 @@ class ExecuteServer:
 
         future.add_done_callback(done)
 
-    def _feedback(self, machine: PlanExecution) -> Execute.Feedback:
-        status = self.node.controller.status
+    def _feedback(self, machine: PlanExecution, status: Any) -> Execute.Feedback:
         progress = machine.progress()
         feedback = Execute.Feedback()
         feedback.step = progress.step
@@ -203,7 +203,7 @@ class ExecuteServer:
         feedback.action = progress.action
         feedback.segment = progress.segment
         feedback.tracking_error = float(status.tracking_error)
-        feedback.workspace_error = float(self.node.controller.tracker.command.workspace_error_norm)
+        feedback.workspace_error = float(self.node.command_view.workspace_error_norm)
         feedback.segment_progress = float(status.progress)
         return feedback
 

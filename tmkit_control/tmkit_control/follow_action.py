@@ -52,13 +52,13 @@ class FollowServer:
 
     def _motion(self, goal: Any) -> Motion:
         node = self.node
-        if not node.controller.initialized:
+        if not node.loop.initialized:
             raise GoalRejectedError("no joint state yet", ResultCode.INVALID_GOAL)
         if goal.multi_dof_trajectory.points:
             raise GoalRejectedError("multi-DOF trajectories are not supported")
         spec = trajectory_of(goal.trajectory, "the trajectory", require_times=True)
         indices = node.joints.indices(spec.joint_names, "the trajectory")
-        reference = node.controller.status.reference[indices].copy()
+        reference = node.loop.status().reference[indices].copy()
         start = self._start_time(goal)
         if start > 0.0 and spec.times is not None:
             now = node.ros_clock.now().nanoseconds * 1e-9
@@ -119,7 +119,7 @@ class FollowServer:
                 segment = self._segment(goal, motion)
             except GoalRejectedError as error:
                 return self._end(handle, result, error.code, str(error))
-            node.controller.submit(segment)
+            node.loop.submit(segment)
             return self._watch(handle, token, segment, result)
         finally:
             node.slot.release(token)
@@ -131,9 +131,7 @@ class FollowServer:
         final = tolerances_of(names, goal.goal_tolerance, p.goal_tolerance, "goal_tolerance")
         goal_time = seconds(goal.goal_time_tolerance) or p.goal_time_tolerance
         moved = {int(i) for i in motion.indices}
-        overlap = [
-            len(moved & {int(i) for i in arm.indices}) for arm in node.controller.tracker.arms
-        ]
+        overlap = [len(moved & arm) for arm in node.arm_indices]
         arm = int(np.argmax(overlap)) if overlap else 0
         return Segment(motion, path, final, goal_time, arm=arm, tag=node.next_tags(1))
 
@@ -141,15 +139,15 @@ class FollowServer:
         self, handle: Any, token: int, segment: Segment, result: FollowJointTrajectory.Result
     ) -> FollowJointTrajectory.Result:
         node = self.node
-        controller = node.controller
-        status = controller.status
+        loop = node.loop
         last_feedback = 0.0
         stopping_for: tuple[ResultCode, str] | None = None
         stop_ticks = 0
         while True:
             time.sleep(POLL_PERIOD)
+            status = loop.status()
             if stopping_for is None and handle.is_cancel_requested:
-                controller.request_stop()
+                loop.request_stop()
                 stopping_for = (ResultCode.CANCELED, "canceled: the robot stopped and holds")
                 stop_ticks = status.ticks
             if stopping_for is None and node.slot.preempted(token):
@@ -188,7 +186,7 @@ class FollowServer:
         node = self.node
         idx = segment.motion.indices
         q, v = node.measured()
-        desired = node.controller.status.reference[idx].copy()
+        desired = node.loop.status().desired[idx].copy()
         feedback = FollowJointTrajectory.Feedback()
         feedback.header.stamp = node.ros_clock.now().to_msg()
         feedback.joint_names = [node.joints.names[i] for i in idx]

@@ -38,23 +38,24 @@ from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from tf2_msgs.msg import TFMessage
 
-from tmkit.control.controller import Controller, ControllerSettings, SegmentState
+from tmkit.control.arm import ArmKinematics
+from tmkit.control.controller import ControllerSettings, LoopStatus, SegmentState
 from tmkit.control.errors import ControlError
 from tmkit.control.grippers import Gripper, GripperSet
 from tmkit.control.joints import JointSet
 from tmkit.control.qp import QPSettings
-from tmkit.control.statistics import LoopStatistics
-from tmkit.control.tracker import Tracker, TrackerSettings
+from tmkit.control.tracker import TrackerSettings
 from tmkit.errors import TmkitError
 from tmkit.scene.graph import SceneGraph
 from tmkit.scene.kinematics import KinematicModel
 from tmkit_control.cdr import JointStateBytes
-from tmkit_control.command_output import CommandOutput
+from tmkit_control.command_output import CommandPublisher
 from tmkit_control.convert import point_msg, statistics_msg
 from tmkit_control.goals import GoalSlot
+from tmkit_control.loop_client import CommandView, LoopClient
+from tmkit_control.loop_process import LoopConfig
 from tmkit_control.objects import ObjectPoses
 from tmkit_control.parameters import ControlParameters, declare_and_read
-from tmkit_control.realtime import ArrivalLoop, WallClockLoop
 from tmkit_control.state_input import JointStateInput
 from tmkit_interfaces.msg import ControllerState
 from tmkit_interfaces.msg import LoopStatistics as LoopStatisticsMsg
@@ -105,18 +106,35 @@ class ControlNode(Node):
             names=p.joints or None,
         )
         self.grippers = GripperSet(self._grippers(), self.graph)
-        tracker = Tracker(
-            self.joints,
-            self.graph,
-            [g.end_effector for g in self.grippers.grippers],
-            TrackerSettings(
-                workspace_gain=p.workspace_gain,
-                position_weight=p.position_weight,
-                orientation_weight=p.orientation_weight,
-                qp=QPSettings(regularization=p.regularization),
-            ),
+        end_effectors = tuple(g.end_effector for g in self.grippers.grippers)
+        period = 1.0 / p.rate
+        ring = int(max(p.statistics_period, 1.0) / period * 4) + 1024
+        # The loop runs in a process of its own: nothing there waits for this
+        # process's interpreter lock (callbacks, publishing, actions).
+        self.loop = LoopClient(
+            LoopConfig.of(
+                self.graph,
+                joints=self.joints,
+                end_effectors=end_effectors,
+                tracker=TrackerSettings(
+                    workspace_gain=p.workspace_gain,
+                    position_weight=p.position_weight,
+                    orientation_weight=p.orientation_weight,
+                    qp=QPSettings(regularization=p.regularization),
+                ),
+                controller=ControllerSettings(state_timeout=p.state_timeout),
+                period=period,
+                sim_time=self.sim_time,
+                busy_wait=p.busy_wait,
+                priority=p.realtime_priority,
+                ring=ring,
+            )
         )
-        self.controller = Controller(tracker, ControllerSettings(state_timeout=p.state_timeout))
+        # Which joints move each end effector (for choosing the QP of a trajectory).
+        self.arm_indices = [
+            {int(i) for i in ArmKinematics(self.graph, self.joints, tip).indices}
+            for tip in end_effectors
+        ]
         self.kinematics = KinematicModel(self.graph)
         self._scene_indices = np.array(
             [
@@ -131,38 +149,23 @@ class ControlNode(Node):
         self.slot = GoalSlot()
         self._tags = itertools.count(1)
         self._tag_lock = threading.Lock()
-        self._q = np.zeros(n)  # the loop's copy of the measured state
+        self._q, self._v = np.zeros(n), np.zeros(n)  # the callback's copy for the loop
         self._qp_failures = 0
-        period = 1.0 / p.rate
-        capacity = int(max(p.statistics_period, 1.0) / period * 1.5) + 64
-        self.statistics = LoopStatistics(period, capacity)
+        self.command_view = CommandView(n)
         io = self.io
         self.command_pub = io.create_publisher(JointState, "/joint_commands", COMMANDS)
         self._command_bytes = JointStateBytes(self.joints.names)
-        self.output = CommandOutput(n, self._publish_command)
+        self.output = CommandPublisher(
+            n, self.loop.wait_command, self.loop.read_command, self._publish_command
+        )
         self.state_pub = io.create_publisher(ControllerState, "/control/state", STATE)
         self.statistics_pub = io.create_publisher(LoopStatisticsMsg, "/control/statistics", STATE)
         io.create_subscription(JointState, "/joint_states", self._on_joint_state, SENSOR)
         io.create_subscription(TFMessage, p.object_poses_topic, self._on_objects, SENSOR)
         io.create_timer(1.0 / p.state_rate, self._publish_state)
         io.create_timer(p.statistics_period, self._publish_statistics)
-        if self.sim_time:
-            self.loop: WallClockLoop | ArrivalLoop = ArrivalLoop(
-                self.state.arrived,
-                lambda: self.state.stamp,
-                self._tick,
-                self.statistics,
-                step=period,
-                idle_tick=self._idle_tick,
-            )
-        else:
-            self.loop = WallClockLoop(
-                period,
-                self._tick,
-                self.statistics,
-                busy_wait=p.busy_wait,
-                priority=p.realtime_priority,
-            )
+        if self.sim_time:  # the loop tells lost states by the simulation clock
+            io.create_timer(0.005, lambda: self.loop.set_clock(self._ros_seconds()))
         from tmkit_control.execute_action import ExecuteServer
         from tmkit_control.follow_action import FollowServer
 
@@ -240,24 +243,28 @@ class ControlNode(Node):
         return grippers
 
     def start(self) -> None:
-        self.loop.start()
+        if not self.loop.wait_running(60.0):
+            raise ControlError(f"the control loop's process did not start:\n{self.loop.failure}")
         self.get_logger().info(
             f"controlling {len(self.joints)} joints at {self.params.rate:g} Hz "
             f"({'sim time, driven by joint states' if self.sim_time else 'wall clock'}); "
-            f"loop thread: {self.loop.scheduling}; end effectors "
-            f"{', '.join(a.tip for a in self.controller.tracker.arms)}"
+            f"loop process: {self.loop.scheduling}; end effectors "
+            f"{', '.join(g.end_effector for g in self.grippers.grippers)}"
         )
 
     def close(self) -> None:
-        self.loop.stop()
         self.output.close()
+        self.loop.close()
         self.io.destroy_node()
 
     def now(self) -> float:
         """The time goals run on, s: the ROS clock on sim time, else the monotonic clock."""
         if self.sim_time:
-            return self.ros_clock.now().nanoseconds * 1e-9
+            return self._ros_seconds()
         return time.monotonic()
+
+    def _ros_seconds(self) -> float:
+        return self.ros_clock.now().nanoseconds * 1e-9
 
     def next_tags(self, count: int) -> int:
         """The first of ``count`` fresh segment tags."""
@@ -267,35 +274,6 @@ class ControlNode(Node):
                 next(self._tags)
             return first
 
-    # ------------------------------------------------------------ the loop
-    def _tick(self, now: float, dt: float, lead: float) -> float | None:
-        arrival = self.state.read(self._q)
-        if arrival < 0.0 or not self.state.complete:
-            return None
-        controller = self.controller
-        if not controller.initialized:
-            controller.initialize(self._q)
-        age = 0.0 if self.sim_time else now - arrival
-        command = controller.tick(now, dt, self._q, age, lead)
-        self.output.write(command.positions, command.velocities)
-        return command.qp_time
-
-    def _idle_tick(self) -> None:
-        """Sim time without new states: a fault once the simulation clock has moved on."""
-        if not self.controller.initialized:
-            return
-        # The io node's clock: its /clock arrives on the same thread as the states, so
-        # the two are compared in the order they came.
-        now = self.ros_clock.now().nanoseconds * 1e-9
-        age = now - self.state.stamp
-        # Lost only if none has arrived for as long on the wall clock too: a state that is
-        # merely behind the clock in this process's queues is not lost.
-        waited = time.monotonic() - self.state.arrival
-        if age > self.params.state_timeout and waited > self.params.state_timeout:
-            self.state.read(self._q)
-            command = self.controller.tick(now, 1.0 / self.params.rate, self._q, age)
-            self.output.write(command.positions, command.velocities)
-
     def _publish_command(self, positions: np.ndarray, velocities: np.ndarray, _seq: int) -> None:
         sec, nanosec = divmod(self.ros_clock.now().nanoseconds, 1_000_000_000)
         self.command_pub.publish(self._command_bytes.message(sec, nanosec, positions, velocities))
@@ -303,7 +281,12 @@ class ControlNode(Node):
     # ------------------------------------------------------------ inputs
     def _on_joint_state(self, msg: JointState) -> None:
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        self.state.on_message(msg.name, msg.position, msg.velocity, stamp)
+        state = self.state
+        state.on_message(msg.name, msg.position, msg.velocity, stamp)
+        arrival = state.read(self._q, self._v)
+        if self.sim_time:
+            self.loop.set_clock(self._ros_seconds())
+        self.loop.write_state(self._q, self._v, state.stamp, arrival, state.complete, state.count)
 
     def _on_objects(self, msg: TFMessage) -> None:
         self.objects.update(msg.transforms)
@@ -321,28 +304,38 @@ class ControlNode(Node):
 
     # ------------------------------------------------------------ state out
     def _publish_state(self) -> None:
-        if not self.controller.initialized:
+        """ControllerState: ``reference`` is where the controller wanted the joints at its
+        last tick (the interpolated reference with the correction's offset: what the
+        tolerances check), ``feedback`` what it measured then, ``error`` their
+        difference, ``output`` the command it sent."""
+        self.loop.poll_messages()
+        if not self.loop.initialized:
             return
-        status = self.controller.status
-        command = self.controller.tracker.command
-        q, v = self.measured()
-        reference = status.reference.copy()
+        command = self.command_view
+        status = self.loop.status(command)
+        _, velocities = self.measured()
         msg = ControllerState()
         msg.header.stamp = self.ros_clock.now().to_msg()
         msg.joint_names = list(self.joints.names)
-        msg.reference = point_msg(reference)
-        msg.feedback = point_msg(q, v)
-        msg.error = point_msg(reference - q)
-        msg.output = point_msg(command.positions.copy(), command.velocities.copy())
+        msg.reference = point_msg(status.desired)
+        msg.feedback = point_msg(status.measured, velocities)
+        msg.error = point_msg(status.desired - status.measured)
+        msg.output = point_msg(command.positions, command.velocities)
         msg.workspace_error = float(command.workspace_error_norm)
         msg.holding = status.state is not SegmentState.RUNNING
-        msg.fault = self.fault_text()
+        msg.fault = self.fault_text(status)
         self.state_pub.publish(msg)
+        if command.qp_failures > self._qp_failures:
+            self.get_logger().warning(
+                f"the correction QP did not solve {command.qp_failures - self._qp_failures} "
+                "times (projected gradient answered instead)"
+            )
+            self._qp_failures = command.qp_failures
 
-    def fault_text(self) -> str:
-        status = self.controller.status
+    def fault_text(self, status: LoopStatus | None = None) -> str:
         if self.loop.failure:
-            return f"control loop stopped: {self.loop.failure}"
+            return f"control loop stopped: {self.loop.failure.splitlines()[-1]}"
+        status = status or self.loop.status()
         if status.fault:
             return (
                 f"joint states stale (none for more than {self.params.state_timeout * 1000:.0f} ms;"
@@ -353,15 +346,7 @@ class ControlNode(Node):
         return ""
 
     def _publish_statistics(self) -> None:
-        summary = self.statistics.summary()
-        failures = sum(arm.qp.failures for arm in self.controller.tracker.arms)
-        if failures > self._qp_failures:
-            self.get_logger().warning(
-                f"the correction QP did not solve {failures - self._qp_failures} times in the "
-                f"last {summary.window:.1f} s (the clipped joint reference was used instead; "
-                f"last status {[str(a.qp.last_failure) for a in self.controller.tracker.arms]})"
-            )
-            self._qp_failures = failures
+        summary = self.loop.statistics()
         self.statistics_pub.publish(
             statistics_msg(summary, self.ros_clock.now().to_msg(), self.loop.scheduling)
         )
@@ -402,8 +387,9 @@ def main(argv: list[str] | None = None) -> int:
         for spinner in spinners:
             spinner.start()
         while not stopping[0] and all(s.is_alive() for s in spinners):
-            if node.loop.failure:
-                node.get_logger().error(f"the control loop failed: {node.loop.failure}")
+            node.loop.poll_messages()
+            if node.loop.failure or not node.loop.alive():
+                node.get_logger().error(f"the control loop failed:\n{node.loop.failure}")
                 return EXIT_FAILED
             time.sleep(0.02)
         stop.set()

@@ -40,7 +40,6 @@ class JointStateInput:
         self.complete = False
         self._previous_q = np.zeros(n)
         self._previous_stamp = 0.0
-        self.arrived = threading.Event()  # set on each message (drives a sim-time loop)
 
     def on_message(
         self,
@@ -73,7 +72,6 @@ class JointStateInput:
             self.count += 1
             if not self.complete:
                 self.complete = bool(np.all(self._seen))
-        self.arrived.set()
 
     def _remap(self, names: Sequence[str]) -> None:
         source, target = [], []

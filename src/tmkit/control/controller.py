@@ -82,6 +82,10 @@ class LoopStatus:
         self.fault_age = 0.0  # its age when the fault was seen
         self.ticks = 0
         self.reference = np.zeros(n)  # joint reference at the end of the last tick
+        # Where the last tick wanted the joints to be at its own time (the reference with
+        # the correction's offset, as the tolerances see it) and what was measured then.
+        self.desired = np.zeros(n)
+        self.measured = np.zeros(n)
 
 
 class Controller:
@@ -132,6 +136,8 @@ class Controller:
         np.copyto(self._input.q_ref, self.tracker.command.positions)
         self._input.offset.fill(0.0)
         np.copyto(self.status.reference, self._input.q_ref)
+        np.copyto(self.status.desired, self._input.q_ref)
+        np.copyto(self.status.measured, q)
         self._initialized = True
 
     def tick(
@@ -145,6 +151,8 @@ class Controller:
             raise ControlError("the controller ticks before its first joint state")
         status, inp = self.status, self._input
         status.ticks += 1
+        np.copyto(status.desired, self.tracker.command.desired)
+        np.copyto(status.measured, q)
         self._mailbox(now)
         self._check_state(state_age)
         segment = self._segment

@@ -100,6 +100,9 @@ class CorrectionQP:
         options.input_sparse_dropzeros = False
         options.chordal_decomposition_enable = False
         options.max_threads = 1
+        # Iterative refinement of the KKT solves buys nothing at this size and these
+        # tolerances (answers agree to 1e-4 rad/s) and costs a third of the p99.
+        options.iterative_refinement_enable = False
         options.max_iter = self.settings.max_iterations
         options.time_limit = self.settings.time_limit
         tol = self.settings.tolerance

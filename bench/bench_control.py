@@ -1,0 +1,230 @@
+"""Figures of the control node against the MuJoCo simulation (Baxter, config/scenes/baxter).
+
+    source scripts/env.sh && python bench/bench_control.py [--seconds 60]
+
+Starts the scene node, the simulation (paced to the wall clock) and the control node
+(its 1 kHz loop on the wall clock) as processes, brings the arms to the neutral pose,
+then executes plans that move both arms through waypoints around it (untimed, so the
+controller times them) for ``--seconds`` (default 10; the issue's figure is over 60).
+Joint states may be 100 ms late before the controller holds (not 20 ms: a stall of
+another job on the shared machine must not end the measurement).
+Prints ``figure | goal | measured`` rows:
+
+* the loop: achieved rate, period p50/p99/max, overruns (> 1.1 ms), tick execution
+  p99, QP (update + solve) p50/p99 — from the node's 1 s LoopStatistics windows: rate,
+  overruns and max are exact over the run; p50 and p99 are the median over the windows
+  (and the worst window in brackets);
+* joint tracking RMS and max: the error the controller's tolerances see (where it wanted
+  each arm joint at a tick minus what it measured then), RMS over ControllerState
+  samples (50 Hz) while moving, max from the Execute results (every tick) — in that run,
+  and in a second run with the controller on the simulation's time (the robot is only
+  tracked as planned on the wall clock when the simulation keeps the wall clock's pace:
+  on a loaded machine it may not; on sim time it always does);
+* the simulation's real-time factor in each run.
+
+The machine is shared (two cores): expect noise, and outliers from other jobs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "test"))
+
+from support.control_rig import (  # noqa: E402 (after the sys.path line)
+    LEFT_ARM,
+    NEUTRAL,
+    RIGHT_ARM,
+    ControlProbe,
+    go_neutral,
+    start_rig,
+)
+from support.ros import NodeProcess, exclusive_domain, ros_env  # noqa: E402
+
+#: Waypoints (offsets from the neutral pose, rad, per arm joint) the plans go through.
+OFFSETS = (
+    (0.3, -0.3, 0.2, 0.4, 0.2, -0.3, 0.3),
+    (-0.2, 0.2, -0.3, -0.3, -0.2, 0.3, -0.2),
+    (0.1, -0.2, 0.3, 0.3, 0.3, -0.2, 0.1),
+    (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+)
+
+
+def motion_plan() -> Any:
+    """An Execute plan moving both arms through OFFSETS and back to neutral."""
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    from tmkit_interfaces.msg import PlanSegment, PlanStep, TaskMotionPlan
+
+    names = [*RIGHT_ARM, *LEFT_ARM]
+    neutral = np.array([*NEUTRAL, *NEUTRAL])
+    points = [neutral] + [neutral + np.array([*o, *(-x for x in o)]) for o in OFFSETS]
+    trajectory = JointTrajectory(joint_names=names)
+    trajectory.points = [JointTrajectoryPoint(positions=list(p)) for p in points]
+    plan = TaskMotionPlan(variables=names, start=list(neutral))
+    plan.steps = [
+        PlanStep(
+            action="MOVE", segments=[PlanSegment(kind=PlanSegment.MOTION, trajectory=trajectory)]
+        )
+    ]
+    return plan
+
+
+@dataclass
+class Run:
+    windows: list
+    states: list
+    status: list
+    results: list
+
+
+def run(seconds: float, sim_time: bool) -> Run:
+    """One measured run of ``seconds``: the control node on the wall clock or on the
+    simulation's time (driven by its joint states)."""
+    import rclpy
+    from rclpy.context import Context
+
+    from tmkit_interfaces.action import Execute
+    from tmkit_interfaces.msg import ControllerState, LoopStatistics, SimulationStatus
+
+    started: list[NodeProcess] = []
+    log_dir = Path(tempfile.mkdtemp(prefix="bench-control-"))
+    cache = Path(tempfile.gettempdir()) / "tmkit-bench-control-cache"
+    with exclusive_domain() as domain:
+        env = ros_env(domain)
+        context = Context()
+        rclpy.init(context=context, domain_id=domain)
+        probe: ControlProbe | None = None
+        try:
+            # A 100 ms fault threshold: a stall of another job on the shared machine must
+            # not end a measurement (the 20 ms default is the integration test's).
+            params = ["statistics_period:=1.0", "state_timeout:=0.1"]
+            if sim_time:
+                params.append("use_sim_time:=true")
+            start_rig(env, log_dir, cache, started=started, control_params=params)
+            probe = ControlProbe(context)
+            windows = probe.subscribe(LoopStatistics, "/control/statistics")
+            states = probe.subscribe(ControllerState, "/control/state")
+            status = probe.subscribe(SimulationStatus, "/sim/status")
+            probe.spin_for(2.0)  # past the simulation's first second
+            go_neutral(probe, attempts=3)
+            plan = motion_plan()
+            first_window, first_state, first_status = len(windows), len(states), len(status)
+            end = time.monotonic() + seconds
+            results = []
+            while time.monotonic() < end:
+                handle = probe.send(probe.execute, Execute.Goal(plan=plan))
+                results.append(probe.result(handle, timeout=seconds + 120.0).result)
+            probe.spin_for(1.5)
+            return Run(
+                windows[first_window + 1 : len(windows) - 1],
+                states[first_state:],
+                status[first_status:],
+                results,
+            )
+        finally:
+            if probe is not None:
+                probe.close()
+            for process in reversed(started):
+                process.stop()
+            context.try_shutdown()
+
+
+def tracking(measured: Run) -> tuple[float, float, int]:
+    """RMS over the ControllerState samples while moving, max over every tick, samples."""
+    arm = [*RIGHT_ARM, *LEFT_ARM]
+    errors = []
+    for state in measured.states:
+        if state.holding:
+            continue
+        index = {n: i for i, n in enumerate(state.joint_names)}
+        errors.extend(abs(state.error.positions[index[n]]) for n in arm)
+    rms = float(np.sqrt(np.mean(np.square(errors)))) if errors else float("nan")
+    worst = max((r.max_tracking_error for r in measured.results), default=float("nan"))
+    return rms, worst, len(errors)
+
+
+def figures(wall: Run, sim: Run, seconds: float) -> list[tuple[str, str, str]]:
+    windows = wall.windows
+    if not windows:
+        raise RuntimeError("no loop statistics were received")
+    cycles = sum(w.cycles for w in windows)
+    elapsed = sum(w.window for w in windows)
+    overruns = sum(w.overruns for w in windows)
+
+    def spread(values: list[float], scale: float, unit: str) -> str:
+        return f"{np.median(values) * scale:.1f} {unit} (worst window {max(values) * scale:.1f})"
+
+    rows = [
+        (
+            "measured (wall-clock run)",
+            f"{seconds:.0f} s",
+            f"{elapsed:.1f} s, {len(wall.results)} plans",
+        ),
+        ("loop rate", "1000 Hz", f"{cycles / elapsed:.1f} Hz"),
+        ("loop period p50", "1.0 ms", spread([w.period_p50 for w in windows], 1e3, "ms")),
+        ("loop period p99", "≤ 1.1 ms", spread([w.period_p99 for w in windows], 1e3, "ms")),
+        ("loop period max", "-", f"{max(w.period_max for w in windows) * 1e3:.2f} ms"),
+        (
+            "overruns (period > 1.1 ms)",
+            "< 0.1 %",
+            f"{100.0 * overruns / cycles:.3f} % ({overruns} of {cycles})",
+        ),
+        ("tick execution p99", "-", spread([w.exec_p99 for w in windows], 1e6, "µs")),
+        ("QP update + solve p50", "-", spread([w.qp_p50 for w in windows], 1e6, "µs")),
+        ("QP update + solve p99", "≤ 60 µs", spread([w.qp_p99 for w in windows], 1e6, "µs")),
+        ("loop scheduling", "-", windows[-1].scheduling),
+    ]
+    for label, measured in (("wall clock", wall), ("sim time", sim)):
+        rms, worst, samples = tracking(measured)
+        failed = [r for r in measured.results if r.error_code != 0]
+        rtf = [s.real_time_factor for s in measured.status if s.real_time_factor > 0.0]
+        rows += [
+            (
+                f"joint tracking RMS, {label}",
+                "≤ 2 mrad",
+                f"{rms * 1e3:.2f} mrad ({samples} samples)",
+            ),
+            (f"joint tracking max, {label}", "-", f"{worst * 1e3:.2f} mrad"),
+            (
+                f"plans that failed, {label}",
+                "0",
+                f"{len(failed)} of {len(measured.results)}"
+                + (f" ({failed[0].error_string})" if failed else ""),
+            ),
+            (
+                f"simulation real-time factor, {label} run",
+                "1.0",
+                f"{np.median(rtf):.3f} (min {min(rtf):.3f})" if rtf else "n/a",
+            ),
+        ]
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--seconds", type=float, default=10.0, help="measured time (60 for the issue's figure)"
+    )
+    args = parser.parse_args(argv)
+    rows = figures(run(args.seconds, False), run(args.seconds, True), args.seconds)
+    width = max(len(r[0]) for r in rows)
+    goal_width = max(len(r[1]) for r in rows)
+    print(f"{'figure':<{width}} | {'goal':<{goal_width}} | measured")
+    print(f"{'-' * width}-|-{'-' * goal_width}-|-{'-' * 30}")
+    for figure, goal, measured in rows:
+        print(f"{figure:<{width}} | {goal:<{goal_width}} | {measured}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
