@@ -92,3 +92,80 @@ def test_holds_follows_and_stops(rig) -> None:
     assert np.abs(command.velocities).max() < 1e-9
     summary = client.statistics()
     assert summary.cycles >= 1500 and summary.qp_p50 > 0.0
+
+
+class _NoPipe:
+    def poll(self) -> bool:
+        return False
+
+
+class _Counter:
+    def __init__(self) -> None:
+        self.count = 0
+
+    def release(self) -> None:
+        self.count += 1
+
+
+def test_the_loop_body_allocates_nothing_with_wide_vectors() -> None:
+    """The loop's tick as its process runs it (state in, controller, command and status
+    out, in shared memory) over many ticks with a segment running on 2007 joints."""
+    import tracemalloc
+
+    from tmkit_control.shared import SharedArrays
+
+    from tmkit_control import loop_process
+
+    graph = arm_graph(extra=2000)
+    joints = JointSet.from_graph(graph, acceleration=6.0)
+    n = len(joints)
+    config = LoopConfig.of(
+        graph,
+        joints=joints,
+        end_effectors=("ee",),
+        tracker=TrackerSettings(),
+        controller=ControllerSettings(),
+        period=DT,
+        sim_time=False,
+        busy_wait=0.0,
+        priority=0,
+        ring=4096,
+    )
+    shared = SharedArrays(loop_process.layout(n, 4096), create=True)
+    try:
+        ready = _Counter()
+        loop = loop_process._Loop(config, shared, _NoPipe(), _NoPipe(), ready)
+        q = np.zeros(n)
+        q[:7] = ARM_HOME
+        state = loop_process.state_lock(shared)
+        state.begin()
+        shared["state.q"][:] = q
+        shared["state.meta"][:] = [0.0, 0.0, 1.0, 1.0]
+        state.end()
+        loop.tick(0.0, DT, DT)
+        names = [*ARM_JOINTS, *(f"x{i}" for i in range(2000))]
+        start = np.r_[ARM_HOME, np.zeros(2000)]
+        spec = trajectory_spec(names, [start, start + 0.4])
+        motion = build_motion(spec, joints, interpolation=Interpolation.QUINTIC)
+        loop.controller.submit(Segment(motion, np.array([1.0]), np.array([0.1]), 1.0))
+        meta = shared["state.meta"]
+
+        def tick(i: int) -> None:
+            meta[1] = i * DT  # a fresh joint state each tick
+            loop.tick(i * DT, DT, DT)
+            loop.between()
+
+        for i in range(1, 100):
+            tick(i)
+        tracemalloc.start()
+        before = tracemalloc.get_traced_memory()[0]
+        tracemalloc.reset_peak()
+        for i in range(100, 400):
+            tick(i)
+        current, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        assert loop.controller.status.state is SegmentState.RUNNING and ready.count == 400
+        assert current - before < 2048
+        assert peak - before < 8192 < q.nbytes
+    finally:
+        shared.close()

@@ -55,3 +55,41 @@ def test_record_allocates_nothing() -> None:
     current, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     assert current - before < 512 and peak - before < 2048
+
+
+def test_ring_reader_sees_what_the_writer_wrote() -> None:
+    from tmkit.control.statistics import LoopRing, LoopRingReader
+
+    capacity = 1000
+    ring = LoopRing(
+        np.zeros(capacity), np.zeros(capacity), np.zeros(capacity), np.zeros(1, np.int64)
+    )
+    reader = LoopRingReader(ring, 0.001)
+    periods = np.r_[np.full(700, 0.001), np.full(5, 0.002)]
+    for p in periods:
+        ring.record(float(p), 1e-4, 2e-5)
+    first = reader.summary()
+    assert first.cycles == 705 and first.overruns == 5 and first.dropped == 0
+    assert first.period_max == 0.002 and first.window == pytest.approx(periods.sum())
+    # More than the ring holds between two summaries: the oldest are dropped, counted.
+    for _ in range(2500):
+        ring.record(0.001, 1e-4, 2e-5)
+    second = reader.summary()
+    assert second.cycles == 2500 and second.dropped == 1500 and second.overruns == 0
+    assert second.total_cycles == 3205 and second.total_overruns == 5
+    assert reader.summary().cycles == 0
+
+
+def test_ring_record_allocates_nothing() -> None:
+    from tmkit.control.statistics import LoopRing
+
+    ring = LoopRing(np.zeros(100), np.zeros(100), np.zeros(100), np.zeros(1, np.int64))
+    ring.record(0.001, 1e-4, 1e-5)
+    tracemalloc.start()
+    before = tracemalloc.get_traced_memory()[0]
+    tracemalloc.reset_peak()
+    for _ in range(5000):
+        ring.record(0.001, 1e-4, 1e-5)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak - before < 1024
