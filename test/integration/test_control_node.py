@@ -351,3 +351,35 @@ def test_the_same_grasp_misses_without_the_correction(
     assert result.error_code == Execute.Result.GRASP_FAILED, result.error_string
     assert "the grasp of block_a missed" in result.error_string
     assert result.steps_completed == 0
+
+
+def test_bad_parameters_and_no_scene_are_clear_exits(
+    node_env: dict[str, str], tmp_path: Path, processes: list[NodeProcess]
+) -> None:
+    from support.control_rig import SCENE
+    from support.ros import start_node
+
+    bad = start_node(
+        "tmkit_control",
+        "control_node",
+        node_env,
+        tmp_path,
+        name="bad_control",
+        ros_args=["-p", f"scene_files:=['{SCENE}']", "-p", "acceleration_limit:=-1.0"],
+    )
+    processes.append(bad)
+    assert bad.popen.wait(60) == 2
+    assert "parameter acceleration_limit is -1.0" in bad.log()
+    assert "Traceback" not in bad.log()
+    lonely = start_node(
+        "tmkit_control",
+        "control_node",
+        node_env,
+        tmp_path,
+        name="lonely_control",
+        ros_args=["-p", "scene_timeout:=1.0"],
+    )
+    processes.append(lonely)
+    assert lonely.popen.wait(60) == 2
+    assert "/scene/get_scene did not answer within 1 s" in lonely.log()
+    assert "Traceback" not in lonely.log()

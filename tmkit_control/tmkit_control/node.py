@@ -2,6 +2,13 @@
 serving plan execution (/control/execute) and FollowJointTrajectory
 (/control/follow_joint_trajectory).
 
+The loop runs in a process of its own (:mod:`tmkit_control.loop_process`: on its only
+thread, SCHED_FIFO where permitted, nothing there waits for this process's interpreter
+lock); this process does the ROS side: the 1 kHz traffic on a node of its own
+(``control_io``, an events executor on one thread: joint states into shared memory, a
+publisher thread for the commands), and the actions, services and reports on this one
+(a multithreaded executor).
+
 Parameters (see config/control_node.yaml): ``rate`` (Hz), ``scene_files`` (empty:
 the scene node's /scene/get_scene), ``package_dirs``, ``joints`` (empty: every
 variable of the scene), ``end_effectors``, ``gripper_joints``, ``gripper_open``,
@@ -41,7 +48,7 @@ from tf2_msgs.msg import TFMessage
 from tmkit.control.arm import ArmKinematics
 from tmkit.control.controller import ControllerSettings, LoopStatus, SegmentState
 from tmkit.control.errors import ControlError
-from tmkit.control.grippers import Gripper, GripperSet
+from tmkit.control.grippers import GripperSet
 from tmkit.control.joints import JointSet
 from tmkit.control.qp import QPSettings
 from tmkit.control.tracker import TrackerSettings
@@ -56,6 +63,7 @@ from tmkit_control.loop_client import CommandView, LoopClient
 from tmkit_control.loop_process import LoopConfig
 from tmkit_control.objects import ObjectPoses
 from tmkit_control.parameters import ControlParameters, declare_and_read
+from tmkit_control.scene_link import SceneLink, grippers_of
 from tmkit_control.state_input import JointStateInput
 from tmkit_interfaces.msg import ControllerState
 from tmkit_interfaces.msg import LoopStatistics as LoopStatisticsMsg
@@ -98,14 +106,15 @@ class ControlNode(Node):
         self.apply_reparent = self.create_client(
             ApplyReparent, "/scene/apply_reparent", callback_group=self.actions
         )
-        self.graph = self._load_scene()
+        self.scene_link = SceneLink(self, self.get_scene)
+        self.graph = self.scene_link.load(p)
         self.joints = JointSet.from_graph(
             self.graph,
             acceleration=p.acceleration_limit,
             velocity_scale=p.velocity_scale,
             names=p.joints or None,
         )
-        self.grippers = GripperSet(self._grippers(), self.graph)
+        self.grippers = GripperSet(grippers_of(p, self.graph), self.graph)
         end_effectors = tuple(g.end_effector for g in self.grippers.grippers)
         period = 1.0 / p.rate
         ring = int(max(p.statistics_period, 1.0) / period * 4) + 1024
@@ -173,38 +182,8 @@ class ControlNode(Node):
         self.follow_server = FollowServer(self)
 
     # ------------------------------------------------------------ setup
-    def _load_scene(self) -> SceneGraph:
-        p = self.params
-        if p.scene_files:
-            from tmkit.scene.compose import load_scene
-
-            return load_scene(p.scene_files, package_dirs=p.package_dirs, load_meshes=False)
-        graph = self.fetch_scene(p.scene_timeout)
-        if graph is None:
-            raise ControlError(
-                f"no scene: /scene/get_scene did not answer within {p.scene_timeout:g} s "
-                "and scene_files is empty",
-                expected="a running scene node, or scene_files",
-            )
-        return graph
-
     def fetch_scene(self, timeout: float) -> SceneGraph | None:
-        """The scene node's current scene (``None`` if it does not answer in time)."""
-        from tmkit_scene.convert import graph_of
-
-        if not self.get_scene.wait_for_service(timeout_sec=timeout):
-            return None
-        future = self.get_scene.call_async(GetScene.Request())
-        deadline = time.monotonic() + timeout
-        while not future.done():
-            if time.monotonic() > deadline:
-                return None
-            if not self.spinning:
-                rclpy.spin_until_future_complete(self, future, timeout_sec=0.1)
-            else:
-                time.sleep(0.005)
-        response = future.result()
-        return graph_of(response.scene, response.robot_description)
+        return self.scene_link.fetch(timeout, spin=not self.spinning)
 
     spinning = False  # set once the executors spin this node
 
@@ -225,22 +204,6 @@ class ControlNode(Node):
             self.graph = self.graph.reparent(frame, new_parent or self.graph.root, config)
         except TmkitError as error:
             self.get_logger().warning(f"own scene copy not reparented: {error.message}")
-
-    def _grippers(self) -> list[Gripper]:
-        p = self.params
-        grippers = []
-        table = self.graph.variables
-        for i, (frame, joint) in enumerate(zip(p.end_effectors, p.gripper_joints, strict=True)):
-            if joint not in table:
-                raise ControlError(
-                    f"gripper joint '{joint}' is not a variable of the scene",
-                    expected=", ".join(table.names),
-                )
-            variable = table[joint]
-            opened = p.gripper_open[i] if i < len(p.gripper_open) else variable.upper
-            closed = p.gripper_closed[i] if i < len(p.gripper_closed) else variable.lower
-            grippers.append(Gripper(frame, joint, float(opened), float(closed), p.gripper_speed))
-        return grippers
 
     def start(self) -> None:
         if not self.loop.wait_running(60.0):
