@@ -141,8 +141,8 @@ def test_the_plan_goes_to_stdout_and_a_start_comes_from_a_plan_file(tmp_path: Pa
     (tmp_path / "out.tmp").write_text(run.stdout)
     plan = read_plan(tmp_path / "out.tmp")
     assert plan.start.as_dict()["right_s0"] == -0.2 and plan.start.as_dict()["right_e1"] == 0.4
-    first = plan.motions()[0]
-    assert first.start[first.variables.index("right_s0")] == -0.2
+    arm = next(m for m in plan.motions() if "right_s0" in m.variables)
+    assert arm.start[arm.variables.index("right_s0")] == -0.2
 
 
 def test_no_plan_within_the_steps_is_exit_3(tmp_path: Path) -> None:

@@ -199,7 +199,8 @@ def test_the_sussman_anomaly_through_the_node(sussman_nodes, client) -> None:
     assert actions[0] == "UNSTACK block_c block_a" and actions[-1] == "STACK block_a block_b"
     assert result.plan.domain == "sussman" and result.plan.scene_revision == 1
     assert result.plan.header.frame_id == "world"
-    motion = result.plan.steps[0].segments[0]
+    motion = result.plan.steps[0].segments[0]  # the hand opens first
+    assert list(motion.trajectory.joint_names) == ["r_gripper_l_finger_joint"]
     points = motion.trajectory.points
     assert motion.kind == 0 and len(points) >= 2 and points[0].time_from_start.sec == 0
     assert points[-1].time_from_start.sec + points[-1].time_from_start.nanosec > 0
@@ -227,9 +228,13 @@ def test_a_goal_start_configuration_is_used(sussman_nodes, client) -> None:
     assert result.error_code == 0, result.error_message
     plan = parse_plan(result.plan_text)
     assert plan.start.as_dict()["right_s0"] == -0.3 and plan.start.as_dict()["right_e1"] == 0.5
-    np.testing.assert_allclose(
-        result.plan.steps[0].segments[0].trajectory.points[0].positions[:1], [-0.3]
+    arm = next(
+        segment.trajectory
+        for segment in result.plan.steps[0].segments
+        if "right_s0" in segment.trajectory.joint_names
     )
+    first = arm.points[0].positions[list(arm.joint_names).index("right_s0")]
+    np.testing.assert_allclose(first, -0.3)
 
 
 @pytest.mark.parametrize(

@@ -14,9 +14,10 @@ location with nothing on it, (HOLDING b) for a block in the right hand, (HANDEMP
 otherwise. The goal: the POSITION of each block of the goal scene.
 
 Refinement (one arm, grasps from above with the hand's z axis down):
-- PICK-UP, UNSTACK: a free motion to APPROACH above the block, a straight descent (the
-  fingers may touch the block: the URDF's finger boxes overlap a 5 cm block even wide
-  open), the grasp (the block is reparented under the grasp frame), a straight lift.
+- PICK-UP, UNSTACK: the hand opens if it is not open, a free motion to APPROACH above
+  the block, a straight descent (the fingers may touch the block: the URDF's finger
+  boxes overlap a 5 cm block even wide open), the grasp (the block is reparented under
+  the grasp frame; the controller closes the fingers), a straight lift.
 - PUT-DOWN, STACK: a free motion to APPROACH above the place, a straight descent, the
   release (the block is reparented under its support, CLEARANCE above it), a straight
   retreat, and the fingers' contacts with the block end.
@@ -46,6 +47,7 @@ from tmkit.semantics import (
     grid_index,
     inverse_of,
     mangle,
+    motion_to_configuration,
     motion_to_pose,
     nop,
     reparent,
@@ -68,6 +70,8 @@ FINGERS = (
     "r_gripper_r_finger_tip",
 )
 RIGHT = Arm("right_arm_mount", "end_effector_grasp", FINGERS)
+FINGER = "r_gripper_l_finger_joint"  # both right fingers follow it (the other is a mimic)
+HAND = Arm("right_gripper_base_link", "r_gripper_l_finger")
 ATTEMPTS = 2  # quarter turns of the hand tried per grasp or placement
 
 semantics = Semantics("blocks on a table, Baxter right arm")
@@ -199,7 +203,16 @@ def failed(what, failures):
     return RefinementError(f"{what}: {reasons}", colliding_frames=frames)
 
 
+def open_hand(start):
+    """``start``, then the right hand opening wide if it is not open already."""
+    wide = start.final_scene.variables[FINGER].upper
+    if start.final_config[FINGER] >= wide - 1e-6:
+        return start
+    return motion_to_configuration(start, HAND, {FINGER: wide})
+
+
 def pick(start, block):
+    start = open_hand(start)
     T_block = tf_abs(start, block)
     turns = [yaw_of(T_block) + k * math.pi / 2.0 for k in range(4)]
     failures = []
