@@ -218,6 +218,9 @@ class PlannerNode(Node):
                 problem, options, revision = self.request(goal)
             except RequestError as error:
                 return self.finish(handle, began, error.code, error.message)
+            except Exception as error:  # never a crashed node: the goal gets the reason
+                code, message = classify(error)
+                return self.finish(handle, began, code, message)
             job = Job(problem, options)
             key = bytes(handle.goal_id.uuid)
             self.jobs[key] = job
