@@ -195,3 +195,36 @@ def measured_poses(graph: SceneGraph, t: float) -> dict[str, np.ndarray]:
     shifted[0, 3] += MEASURED_OFFSET
     poses["block_a"] = shifted
     return poses
+
+
+def write_snapshot(path: Path, graph: SceneGraph, seconds: float = 1.0) -> Path:
+    """A recording of ``graph`` standing still at its default configuration: its
+    /scene/graph and /joint_states (every variable, 100 Hz) for ``seconds``."""
+    from builtin_interfaces.msg import Time
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from tmkit_scene.convert import scene_msg
+
+    definitions = _definitions()
+    writer = BagWriter.create(path, WriterOptions())
+    latched = (QosProfile(depth=1, durability=Durability.TRANSIENT_LOCAL),)
+    scene = writer.add_topic(
+        TopicSpec(
+            "/scene/graph", definitions.definition("tmkit_interfaces/msg/SceneGraph"), latched
+        )
+    )
+    states = writer.add_topic(
+        TopicSpec("/joint_states", definitions.definition("sensor_msgs/msg/JointState"))
+    )
+    writer.write(
+        scene, START_NS, START_NS, serialize_message(scene_msg(graph, 1, Time(), graph.root)), 0
+    )
+    table = graph.variables
+    for k in range(int(seconds * 100) + 1):
+        t_ns = START_NS + k * NS // 100
+        msg = JointState(
+            name=list(table.names), position=[float(v) for v in table.default().vector]
+        )
+        writer.write(states, t_ns, t_ns, serialize_message(msg), 0)
+    writer.close()
+    return writer.path

@@ -182,3 +182,16 @@ def test_sizes_parse(text: str, size: tuple[int, int]) -> None:
 def test_bad_sizes_say_what_is_expected(text: str) -> None:
     with pytest.raises(RenderError):
         parse_size(text)
+
+
+def test_antialiasing_samples_are_checked_and_reach_the_model(graph: SceneGraph) -> None:
+    with pytest.raises(RenderError, match="samples per pixel"):
+        View(samples=9)
+    with pytest.raises(RenderError, match="samples per pixel"):
+        View(samples=-1)
+    r = FrameRenderer(graph, (), View(80, 60, samples=0))
+    try:
+        assert r.model.mj_model.vis.quality.offsamples == 0
+        assert r.render(_state(graph, 0.0, 0.0, None)).shape == (60, 80, 3)
+    finally:
+        r.close()

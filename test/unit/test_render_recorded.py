@@ -215,3 +215,24 @@ def test_action_type_names_are_made_decodable() -> None:
         "std_msgs/msg/String",
         "string data\n",
     )
+
+
+def test_a_recorded_baxter_scene_is_drawn_with_its_meshes(tmp_path: Path) -> None:
+    from support.render_recordings import write_snapshot
+    from support.sim_scenes import BAXTER_SCENE
+
+    from tmkit.render.frames import FrameRenderer, View
+    from tmkit.scene import load_scene
+
+    graph = load_scene([BAXTER_SCENE], load_meshes=False)
+    run = read_run(write_snapshot(tmp_path / "baxter.mcap", graph))
+    recorded = run.timeline.graph
+    assert len(recorded) == len(graph) and recorded.variables.names == graph.variables.names
+    meshes = [g.shape for f in recorded.frames() for g in f.geometry if g.shape.kind.name == "MESH"]
+    assert meshes and all(m.uri.startswith("package://") for m in meshes)
+    with FrameRenderer(recorded, run.timeline.objects, View(160, 120)) as renderer:
+        state = run.timeline.state_at(0.0)
+        renderer.fit([state])
+        picture = renderer.render(state)
+    red = (picture[..., 0] > 120) & (picture[..., 1] < 60) & (picture[..., 2] < 60)
+    assert red.sum() > 200  # the Baxter's red arms, drawn from its meshes

@@ -69,6 +69,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument("--no-video", action="store_true", help="only the sheet and plots")
     parser.add_argument("--shadows", action="store_true", help="cast shadows (about 3x slower)")
     parser.add_argument(
+        "--samples",
+        type=int,
+        default=2,
+        help="antialiasing samples per pixel, 0..8 (2; 4 is smoother and slower on the CPU)",
+    )
+    parser.add_argument(
         "--whole",
         action="store_true",
         help="for a recording: draw all of it, not only the execution",
@@ -115,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
     options = RenderOptions(
         fps=args.fps,
         max_frames=args.max_frames,
-        view=View(width, height, args.camera, args.shadows),
+        view=View(width, height, args.camera, args.shadows, args.samples),
         video=not args.no_video,
         sheet=SheetLayout(columns=args.columns),
     )

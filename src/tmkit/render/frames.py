@@ -38,20 +38,29 @@ Image = npt.NDArray[np.uint8]
 FIT_CAMERA = "fit"
 #: The largest picture (the simulation's offscreen buffer).
 MAX_SIZE = SimOptions().max_image_size
+MAX_SAMPLES = 8
 
 
 @dataclass(frozen=True)
 class View:
     """How pictures are drawn: ``width`` × ``height`` pixels, the ``camera`` (``fit``,
-    ``overview`` or a camera of the model), and whether lights cast ``shadows`` (about
-    three times slower on the CPU)."""
+    ``overview`` or a camera of the model), whether lights cast ``shadows`` (about three
+    times slower on the CPU), and the antialiasing ``samples`` per pixel (MuJoCo's
+    ``offsamples``: on llvmpipe 4 samples cost about three times 2, and 2 look almost
+    the same; 0 leaves edges jagged)."""
 
     width: int = 640
     height: int = 480
     camera: str = FIT_CAMERA
     shadows: bool = False
+    samples: int = 2
 
     def __post_init__(self) -> None:
+        if not 0 <= self.samples <= MAX_SAMPLES:
+            raise RenderError(
+                f"{self.samples} samples per pixel",
+                expected=f"0 (no antialiasing) .. {MAX_SAMPLES}",
+            )
         max_w, max_h = MAX_SIZE
         if not (0 < self.width <= max_w and 0 < self.height <= max_h):
             raise RenderError(
@@ -82,6 +91,7 @@ class FrameRenderer:
         built = build_model(graph, options, search_path)
         # A model of our own: re-placing the camera must not touch the cached one.
         model = dataclasses.replace(built, mj_model=copy.copy(built.mj_model))
+        model.mj_model.vis.quality.offsamples = view.samples
         self.model = model
         self.view = view
         cameras = (FIT_CAMERA, *camera_names(model))
