@@ -7,8 +7,9 @@ Prints ``figure | goal | measured`` rows:
 
 * plan replay time (plan + scene → timeline) and the timeline's length;
 * model build with cached meshes (what every render pays first);
-* time per picture at 640×480 (the default), 320×240 and 640×480 with shadows, the
-  median of repeated pictures of states spread over the run (MuJoCo on llvmpipe);
+* time per picture at 640×480 (the default: 2 antialiasing samples; also 4, MuJoCo's
+  default, and none), 320×240, and 640×480 with shadows, the median of repeated pictures
+  of states spread over the run (MuJoCo on llvmpipe);
 * GIF encoding per frame and the GIF's size per frame;
 * the whole default render of the plan (``render_plan_file``: sheet + GIF at 10 frames/s,
   at most 300 frames): wall time, frames, seconds per picture, file sizes;
@@ -92,7 +93,9 @@ def picture_figures(rows: list[Row], plan: Path, runs: int) -> None:
     states = [timeline.state_at(t) for t in np.linspace(0.0, timeline.duration, 12)]
     pictures: list[np.ndarray] = []
     for label, view, goal in (
-        ("picture 640×480 (default)", View(), "< 150 ms"),
+        ("picture 640×480 (default: 2 samples)", View(), "< 150 ms"),
+        ("picture 640×480, 4 samples", View(samples=4), "-"),
+        ("picture 640×480, no antialiasing", View(samples=0), "-"),
         ("picture 320×240", View(320, 240), "-"),
         ("picture 640×480, shadows", View(shadows=True), "-"),
     ):

@@ -29,9 +29,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from tmkit.errors import SourceLocation, TmkitError, one_of
+from tmkit.errors import TmkitError, one_of
 from tmkit.plan.model import MotionSegment, PlanStep, Reparent, TaskMotionPlan
 from tmkit.render.errors import RenderError
+from tmkit.render.plan_statements import PlanStatements
 from tmkit.render.timeline import KeyFrame, KeyKind, Timeline
 from tmkit.scene.config import Configuration, VariableTable
 from tmkit.scene.graph import SceneGraph
@@ -84,35 +85,6 @@ def pose_row(T: FloatArray) -> FloatArray:
     return np.array([T[0, 3], T[1, 3], T[2, 3], *matrix_to_quaternion(T[:3, :3])])
 
 
-class _PlanText:
-    """Finds statements of a plan file's text, for error locations."""
-
-    def __init__(self, source: str, text: str | None) -> None:
-        self.source = source
-        self.lines: list[tuple[int, str, list[tuple[int, str]]]] = []
-        for number, raw in enumerate((text or "").splitlines(), start=1):
-            code = raw.split("#", 1)[0]
-            tokens: list[tuple[int, str]] = []
-            column = 0
-            for word in code.split():
-                column = code.index(word, column)
-                tokens.append((column + 1, word))
-                column += len(word)
-            if tokens:
-                self.lines.append((number, raw, tokens))
-
-    def locate(self, keyword: str, ordinal: int, word: str) -> SourceLocation | None:
-        """Where ``word`` is on the ``ordinal``-th (0-based) statement ``keyword``."""
-        found = [line for line in self.lines if line[2][0][1] == keyword]
-        if ordinal >= len(found):
-            return None
-        number, raw, tokens = found[ordinal]
-        for column, token in tokens[1:]:
-            if token == word:
-                return SourceLocation(self.source, number, column, raw, len(word))
-        return SourceLocation(self.source, number, tokens[0][0], raw, 1)
-
-
 class _Replay:
     def __init__(
         self,
@@ -123,7 +95,7 @@ class _Replay:
         settings: ReplaySettings,
     ) -> None:
         self.plan, self.graph, self.source, self.settings = plan, graph, source, settings
-        self.text = _PlanText(source, text)
+        self.text = PlanStatements(source, text)
         self.table: VariableTable = graph.variables
         self.objects = movable_objects(graph, settings.movable_type)
         self.times: list[float] = []

@@ -35,35 +35,24 @@ import numpy.typing as npt
 
 from tmkit.errors import TmkitError, one_of
 from tmkit.plan.model import Reparent, TaskMotionPlan
-from tmkit.render.decode import MessageDecoder
 from tmkit.render.errors import RenderError
 from tmkit.render.plan_replay import movable_objects, moves_with_a_joint, pose_row
+from tmkit.render.recorded_messages import (
+    JOINT_STATES,
+    REPARENT,
+    SCENE_GRAPH,
+    RecordedMessages,
+    ReparentRecord,
+    collect_messages,
+)
 from tmkit.render.scene_message import graph_of_message
 from tmkit.render.series import LoopSeries, TrackingSeries, loop_series, tracking_series
 from tmkit.render.timeline import KeyFrame, KeyKind, Timeline
 from tmkit.scene.config import Configuration
 from tmkit.scene.graph import SceneGraph
-from tmkit.scene.transforms import from_translation_quaternion
 
 FloatArray = npt.NDArray[np.float64]
 
-JOINT_STATES = "/joint_states"
-SCENE_GRAPH = "/scene/graph"
-OBJECT_POSES = "/sim/object_poses"
-REPARENT = "/scene/reparent"
-EXECUTE_FEEDBACK = "/control/execute/_action/feedback"
-CONTROLLER_STATE = "/control/state"
-LOOP_STATISTICS = "/control/statistics"
-TOPICS = (
-    JOINT_STATES,
-    SCENE_GRAPH,
-    OBJECT_POSES,
-    REPARENT,
-    EXECUTE_FEEDBACK,
-    CONTROLLER_STATE,
-    LOOP_STATISTICS,
-)
-JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 NS = 1_000_000_000
 
 
@@ -97,114 +86,7 @@ class RecordedRun:
     topics: tuple[str, ...]
 
 
-@dataclass(frozen=True)
-class _Event:
-    time_ns: int
-    frame: str
-    new_parent: str
-    T_parent_frame: FloatArray
-
-
-class _Collected:
-    """What one pass over the recording keeps."""
-
-    def __init__(self) -> None:
-        self.joint_states: list[tuple[int, bytes]] = []
-        self.graph_msg: Any = None
-        self.poses: list[tuple[int, dict[str, FloatArray]]] = []
-        self.events: list[_Event] = []
-        self.feedback: list[tuple[int, str]] = []
-        self.states: list[tuple[int, Any]] = []
-        self.windows: list[tuple[int, Any]] = []
-
-
-def _pose(translation: Any, rotation: Any) -> FloatArray:
-    return np.array(
-        [
-            translation.x,
-            translation.y,
-            translation.z,
-            rotation.x,
-            rotation.y,
-            rotation.z,
-            rotation.w,
-        ],
-        dtype=np.float64,
-    )
-
-
-def _collect(path: Path, settings: RecordingSettings) -> tuple[_Collected, tuple[str, ...], Any]:
-    """One pass over the recording: what it keeps, the topics it holds, and the decoder of
-    its joint states."""
-    from tmkit.bag.reader import iter_messages, open_recording
-
-    recording = open_recording(path)
-    counts = recording.message_counts
-    present = {c.topic: c for i, c in recording.channels.items() if counts.get(i, 0) > 0}
-    topics = tuple(sorted(present))
-    channel = present.get(JOINT_STATES)
-    if channel is None:
-        raise RenderError(
-            f"{path}: the recording has no {JOINT_STATES} messages (the robot's "
-            "configuration), so there is nothing to draw",
-            expected=f"a recording of the running graph; it holds {one_of(topics)}",
-        )
-    if channel.type_name != JOINT_STATE_TYPE:
-        raise RenderError(
-            f"{path}: {JOINT_STATES} is recorded as {channel.type_name}",
-            expected=JOINT_STATE_TYPE,
-        )
-    decoder = MessageDecoder(recording)
-    found = _Collected()
-    period_ns = int(settings.sample_period * NS)
-    next_state = -1
-    last_state: tuple[int, bytes] | None = None
-    pose_due = -1
-    for message in iter_messages(recording, lambda c: c.topic in TOPICS):
-        topic, t = message.channel.topic, message.log_time_ns
-        if topic == JOINT_STATES:
-            last_state = (t, message.data)
-            if t >= next_state:
-                found.joint_states.append(last_state)
-                next_state = t + period_ns
-        elif topic == OBJECT_POSES:
-            if t >= pose_due:
-                msg = decoder.decode(message)
-                found.poses.append(
-                    (
-                        t,
-                        {
-                            tf.child_frame_id: _pose(
-                                tf.transform.translation, tf.transform.rotation
-                            )
-                            for tf in msg.transforms
-                        },
-                    )
-                )
-                pose_due = t + period_ns
-        elif topic == SCENE_GRAPH:
-            if found.graph_msg is None:
-                found.graph_msg = decoder.decode(message)
-        elif topic == REPARENT:
-            msg = decoder.decode(message)
-            tf = msg.transform
-            T = from_translation_quaternion(
-                (tf.translation.x, tf.translation.y, tf.translation.z),
-                (tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w),
-            )
-            found.events.append(_Event(t, msg.frame, msg.new_parent, T))
-        elif topic == EXECUTE_FEEDBACK:
-            found.feedback.append((t, str(decoder.decode(message).feedback.action)))
-        elif topic == CONTROLLER_STATE:
-            found.states.append((t, decoder.decode(message)))
-        elif topic == LOOP_STATISTICS:
-            found.windows.append((t, decoder.decode(message)))
-    if last_state is not None and found.joint_states[-1] is not last_state:
-        found.joint_states.append(last_state)
-    return found, topics, decoder.decoder(channel)
-
-
-def _window(found: _Collected, settings: RecordingSettings) -> tuple[int, int]:
+def _window(found: RecordedMessages, settings: RecordingSettings) -> tuple[int, int]:
     first, last = found.joint_states[0][0], found.joint_states[-1][0]
     if settings.whole or not found.feedback:
         return first, last
@@ -252,7 +134,7 @@ def _start_vector(graph: SceneGraph, msg: Any) -> FloatArray:
 
 
 def _labels(
-    events: Sequence[_Event],
+    events: Sequence[ReparentRecord],
     feedback: Sequence[tuple[int, str]],
     plan: TaskMotionPlan | None,
     root: str,
@@ -277,7 +159,7 @@ def _labels(
     return labels
 
 
-def _apply(graph: SceneGraph, event: _Event, path: Path) -> SceneGraph:
+def _apply(graph: SceneGraph, event: ReparentRecord, path: Path) -> SceneGraph:
     parent = event.new_parent or graph.root
     try:
         return graph.replace(graph[event.frame].moved(graph.require(parent), event.T_parent_frame))
@@ -287,6 +169,91 @@ def _apply(graph: SceneGraph, event: _Event, path: Path) -> SceneGraph:
             f"scene: {error.message}",
             expected=error.expected or "events of the recorded scene",
         ) from None
+
+
+class _Samples:
+    """Builds the timeline's samples: configurations from the joint states, the scene
+    graph as the reparent events change it, object poses measured (else kinematic)."""
+
+    def __init__(
+        self, found: RecordedMessages, graph: SceneGraph, objects: tuple[str, ...], path: Path
+    ) -> None:
+        self.found, self.graph, self.objects, self.path = found, graph, objects, path
+        self.configurations = _Configurations(graph, _start_vector(graph, found.graph_msg), path)
+        self.pose_times = [t for t, _ in found.poses]
+        self.current, self.pending = graph, 0
+        self.times: list[float] = []
+        self.rows: list[FloatArray] = []
+        self.poses: list[FloatArray] = []
+
+    def events_until(self, t: int) -> list[tuple[ReparentRecord, int, SceneGraph]]:
+        """Apply the events at or before ``t``: each, its index, and the graph after it."""
+        applied = []
+        events = self.found.events
+        while self.pending < len(events) and events[self.pending].time_ns <= t:
+            event = events[self.pending]
+            self.current = _apply(self.current, event, self.path)
+            applied.append((event, self.pending, self.current))
+            self.pending += 1
+        return applied
+
+    def add(self, t: int, start_ns: int, data: bytes) -> None:
+        q = self.configurations.update(self.found.joint_state_decoder(data))
+        j = int(np.searchsorted(self.pose_times, t, side="right")) - 1
+        measured = self.found.poses[j][1] if j >= 0 else {}
+        config = Configuration(self.graph.variables, q)
+        rows = [
+            measured[name] if name in measured else pose_row(self.current.T_world(name, config))
+            for name in self.objects
+        ]
+        self.poses.append(np.array(rows).reshape(len(self.objects), 7))
+        self.times.append((t - start_ns) / NS)
+        self.rows.append(q)
+
+
+def _timeline(
+    found: RecordedMessages,
+    graph: SceneGraph,
+    window: tuple[int, int],
+    plan: TaskMotionPlan | None,
+    settings: RecordingSettings,
+    path: Path,
+) -> Timeline:
+    start_ns, end_ns = window
+    objects = movable_objects(graph, settings.movable_type)
+    samples: list[tuple[int, bytes]] = []
+    for t, data in found.joint_states:
+        if t <= start_ns:
+            samples = [(start_ns, data)]  # the state at the start
+        elif t <= end_ns:
+            samples.append((t, data))
+    labels = _labels(found.events, found.feedback, plan, graph.root)
+    builder = _Samples(found, graph, objects, path)
+    keys = [KeyFrame(0.0, KeyKind.INITIAL, "initial state")]
+    for t, data in samples:
+        for event, index, after in builder.events_until(t):
+            if event.time_ns >= start_ns:
+                parent = event.new_parent or graph.root
+                kind = KeyKind.GRASP if moves_with_a_joint(after, parent) else KeyKind.RELEASE
+                at = (event.time_ns - start_ns) / NS
+                keys.append(KeyFrame(at, kind, labels[index], event.frame, parent))
+        builder.add(t, start_ns, data)
+    if not builder.configurations.matched:
+        raise RenderError(
+            f"{path}: the {JOINT_STATES} messages name none of the scene's variables",
+            expected=f"joint names of the scene's robot, {one_of(graph.variables.names)}",
+        )
+    keys.append(KeyFrame(builder.times[-1], KeyKind.FINAL, "final state"))
+    n = len(builder.times)
+    return Timeline(
+        graph=graph,
+        times=np.array(builder.times),
+        configurations=np.array(builder.rows),
+        objects=objects,
+        object_poses=np.array(builder.poses).reshape(n, len(objects), 7),
+        key_frames=tuple(keys),
+        source=str(path),
+    )
 
 
 def read_run(
@@ -301,7 +268,7 @@ def read_run(
     with its actions where its reparents match the recorded ones in order."""
     path = Path(path)
     settings = settings or RecordingSettings()
-    found, topics, joint_state_decoder = _collect(path, settings)
+    found = collect_messages(path, settings.sample_period)
     if scene is None and found.graph_msg is None:
         raise RenderError(
             f"{path}: the recording has no {SCENE_GRAPH} message to take the scene from",
@@ -312,66 +279,7 @@ def read_run(
         scene if scene is not None else graph_of_message(found.graph_msg, f"{path}: {SCENE_GRAPH}")
     )
     start_ns, end_ns = _window(found, settings)
-    objects = movable_objects(graph, settings.movable_type)
-    configurations = _Configurations(graph, _start_vector(graph, found.graph_msg), path)
-    samples: list[tuple[int, bytes]] = []
-    for t, data in found.joint_states:
-        if t <= start_ns:
-            samples = [(start_ns, data)]
-        elif t <= end_ns:
-            samples.append((t, data))
-    labels = _labels(found.events, found.feedback, plan, graph.root)
-    times: list[float] = []
-    rows: list[FloatArray] = []
-    poses: list[FloatArray] = []
-    keys = [KeyFrame(0.0, KeyKind.INITIAL, "initial state")]
-    current, pending = graph, 0
-    pose_times = [t for t, _ in found.poses]
-    for t, data in samples:
-        q = configurations.update(joint_state_decoder(data))
-        while pending < len(found.events) and found.events[pending].time_ns <= t:
-            event = found.events[pending]
-            current = _apply(current, event, path)
-            if event.time_ns >= start_ns:
-                parent = event.new_parent or graph.root
-                kind = KeyKind.GRASP if moves_with_a_joint(current, parent) else KeyKind.RELEASE
-                keys.append(
-                    KeyFrame(
-                        (event.time_ns - start_ns) / NS, kind, labels[pending], event.frame, parent
-                    )
-                )
-            pending += 1
-        measured: dict[str, FloatArray] = {}
-        j = int(np.searchsorted(pose_times, t, side="right")) - 1
-        if j >= 0:
-            measured = found.poses[j][1]
-        config = Configuration(graph.variables, q)
-        poses.append(
-            np.array(
-                [
-                    measured[name] if name in measured else pose_row(current.T_world(name, config))
-                    for name in objects
-                ]
-            ).reshape(len(objects), 7)
-        )
-        times.append((t - start_ns) / NS)
-        rows.append(q)
-    if not configurations.matched:
-        raise RenderError(
-            f"{path}: the {JOINT_STATES} messages name none of the scene's variables",
-            expected=f"joint names of the scene's robot, {one_of(graph.variables.names)}",
-        )
-    duration = times[-1]
-    keys.append(KeyFrame(duration, KeyKind.FINAL, "final state"))
-    timeline = Timeline(
-        graph=graph,
-        times=np.array(times),
-        configurations=np.array(rows),
-        objects=objects,
-        object_poses=np.array(poses).reshape(len(times), len(objects), 7),
-        key_frames=tuple(keys),
-        source=str(path),
-    )
+    timeline = _timeline(found, graph, (start_ns, end_ns), plan, settings, path)
 
     def within(rows: Sequence[tuple[int, Any]]) -> tuple[list[float], list[Any]]:
         kept = [(t, m) for t, m in rows if start_ns <= t <= end_ns]
@@ -379,4 +287,4 @@ def read_run(
 
     tracking = tracking_series(*within(found.states)) if found.states else None
     loop = loop_series(*within(found.windows)) if found.windows else None
-    return RecordedRun(timeline, tracking, loop, start_ns, topics)
+    return RecordedRun(timeline, tracking, loop, start_ns, found.topics)
