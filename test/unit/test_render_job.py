@@ -49,6 +49,8 @@ def test_a_plan_file_becomes_a_sheet_and_a_video(inputs: tuple[Path, Path], tmp_
     assert len(report.key_frames) == 4 and report.frames == min(40, int(report.duration * 5) + 1)
     frames = _frames(tmp_path / "execution.gif")
     assert sum(d for _, d in frames) == report.frames * 200  # 5 frames/s: 200 ms each
+    spacing = report.duration / (report.frames - 1) if report.frames == 40 else 0.2
+    assert report.speedup == pytest.approx(spacing / 0.2)
     assert frames[0][0].shape == (120, 160, 3)
     sheet = Image.open(tmp_path / "key_frames.png")
     assert sheet.size[0] == 4 * (120 + 10) + 10

@@ -150,6 +150,7 @@ def test_frame_schedules(duration: float, fps: float, max_frames: int) -> None:
         ((10.0, 500.0, 10), "frame rate"),
         ((10.0, 10.0, 0), "max_frames"),
         ((math.inf, 10.0, 10), "duration"),
+        ((10.0, 60.0, 10), "fps <= 50"),
     ],
 )
 def test_bad_schedules_name_what_is_wrong(args: tuple[float, float, int], what: str) -> None:

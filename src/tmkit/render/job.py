@@ -22,6 +22,9 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import numpy as np
+import numpy.typing as npt
+
 from tmkit.render.errors import RenderError
 from tmkit.render.files import atomic_output, ensure_directory
 from tmkit.render.frames import FrameRenderer, Image, View
@@ -123,13 +126,22 @@ def render_timeline(
     report = RenderReport(
         outputs=(),
         frames=len(frame_states),
-        speedup=schedule.speedup,
+        speedup=_speedup(schedule.times, options.fps),
         key_frames=timeline.key_frames,
         duration=timeline.duration,
         model_seconds=model_seconds,
         seconds_per_picture=per_picture,
     )
     return _with_plots(report, outputs, notes, timeline, tracking, loop, out_dir)
+
+
+def _speedup(times: npt.NDArray[np.float64], fps: float) -> float:
+    """How much faster than real time the GIF plays: frame spacing over the frame delay."""
+    from tmkit.render.gif import delay_centiseconds
+
+    if len(times) < 2:
+        return 1.0
+    return float(times[1] - times[0]) / (delay_centiseconds(fps) / 100.0)
 
 
 def _save_image(image: object, path: Path) -> Path:

@@ -26,6 +26,8 @@ from tmkit.render.errors import RenderError
 from tmkit.scene.graph import SceneGraph
 
 FloatArray = npt.NDArray[np.float64]
+#: The highest frame rate: GIF delays are whole hundredths of a second, 2 at the least.
+MAX_FPS = 50.0
 
 
 class KeyKind(enum.Enum):
@@ -164,8 +166,8 @@ def frame_schedule(duration: float, fps: float, max_frames: int) -> FrameSchedul
     """Frames every 1/``fps`` s over ``duration`` (s) in real time, or, when that would be
     more than ``max_frames``, ``max_frames`` frames spread evenly over it (a time-lapse).
     The first frame is at 0 and, when time-lapsed, the last one at ``duration``."""
-    if not (math.isfinite(fps) and 0.0 < fps <= 100.0):
-        raise RenderError(f"a frame rate of {fps} frames/s", expected="0 < fps <= 100")
+    if not (math.isfinite(fps) and 0.0 < fps <= MAX_FPS):
+        raise RenderError(f"a frame rate of {fps} frames/s", expected=f"0 < fps <= {MAX_FPS:g}")
     if max_frames < 1:
         raise RenderError(f"at most {max_frames} frames", expected="max_frames >= 1")
     if not (math.isfinite(duration) and duration >= 0.0):
