@@ -15,11 +15,16 @@ control:
     end_effectors: ["end_effector_grasp", "left_end_effector_grasp"]
     gripper_joints: ["r_gripper_l_finger_joint", "l_gripper_l_finger_joint"]
     gripper_speed: 0.05
-    acceleration_limit: 4.0      # rad/s² (m/s²) for every joint (URDF has none); the simulated
-                                 # Baxter's servos track within ~2 mrad at this (8: ~11 mrad)
+    # Acceleration limits (URDF has none): each joint's velocity limit over acceleration_time
+    # s, as the motion planner times its paths with 0.5 s (0.4 here: 25 % more, room to
+    # catch up); or one acceleration_limit (rad/s², m/s²) for every joint when above 0.
+    acceleration_time: 0.4
+    acceleration_limit: 0.0
     velocity_scale: 1.0          # fraction of the URDF velocity limits used
     speed_scale: 0.5             # timing of untimed plan motions, fraction of the limits
-    state_timeout: 0.020         # s without a joint state before holding (a fault)
+    state_timeout: 0.020         # s without a joint state before the motion pauses (a fault)
+    lost_timeout: 1.0            # s of such a fault before the motion fails (STATE_LOST)
+    pause_time: 0.2              # s for a motion to slow to a pause, and to resume
     # Default tolerances (a goal's own values win; 0 there means these).
     start_tolerance: 0.05        # rad: plan start vs measured
     path_tolerance: 0.1          # rad: tracking error while moving

@@ -1,8 +1,8 @@
 """The control node as a real process with the real MuJoCo simulation and scene node,
 checked from this process over DDS: holding, following trajectories, rejections with
-reasons, cancel, the 20 ms joint-state fault, loop statistics, and plans with a grasp
-of a block 2 cm from where the plan assumed it, with and without the correction (in
-lockstep, deterministic whatever the machine's load)."""
+reasons, cancel, the 20 ms joint-state fault (a pause, a failure after 1 s), loop
+statistics, and plans with a grasp of a block 2 cm from where the plan assumed it, with
+and without the correction (in lockstep, deterministic whatever the machine's load)."""
 
 from __future__ import annotations
 
@@ -205,7 +205,7 @@ def test_plans_rejected_with_the_reason(
     assert "reparent of unknown frame 'block_z'" in result.error_string
 
 
-def test_lost_joint_states_hold_and_report_within_20_ms(
+def test_stale_joint_states_pause_then_fail_and_hold(
     node_env: dict[str, str],
     tmp_path: Path,
     cache: Path,
@@ -242,9 +242,12 @@ def test_lost_joint_states_hold_and_report_within_20_ms(
         assert result.error_code == FollowJointTrajectory.Result.PATH_TOLERANCE_VIOLATED
         assert "joint states stopped arriving (none for" in result.error_string
         age_ms = float(result.error_string.split("none for ")[1].split(" ms")[0])
-        assert 20.0 < age_ms < 30.0  # seen on the first tick past 20 ms
-        faulted = probe.spin_until(lambda: [s for s in states if s.fault], 5.0, "the fault state")
-        assert "joint states stale" in faulted[-1].fault and faulted[-1].holding
+        # Paused from the first tick past 20 ms; failed on the first past lost_timeout (1 s).
+        assert 1000.0 < age_ms < 1100.0
+        faulted = [s for s in states if s.fault]
+        assert faulted and "joint states stale" in faulted[0].fault
+        assert "the motion pauses" in faulted[0].fault
+        assert "the motion failed; holding" in faulted[-1].fault and faulted[-1].holding
         probe.spin_for(1.0)
         seen = len(commands)
         probe.spin_for(0.5)

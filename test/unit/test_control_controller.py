@@ -1,7 +1,7 @@
-"""The loop's tick: it follows a segment within tolerance and reports success, fails
-and holds on a path or goal violation or a lost joint state, stops on a cancel
-within the acceleration limits, holds with no goal, and allocates nothing per tick
-with a segment running on wide vectors."""
+"""The loop's tick: it follows a segment within tolerance and reports success, fails and
+holds on a path or goal violation or a lost joint state (pausing first while it is only
+late), stops on a cancel within the acceleration limits, holds with no goal, and
+allocates nothing per tick with a segment running on wide vectors."""
 
 from __future__ import annotations
 
@@ -101,18 +101,46 @@ def test_goal_violation_after_the_goal_time() -> None:
     assert rig.controller.status.code is ResultCode.GOAL_TOLERANCE_VIOLATED
 
 
-def test_lost_joint_states_hold_and_report() -> None:
+def test_stale_joint_states_pause_and_resume_the_segment() -> None:
+    rig = Rig()
+    goal = ARM_HOME + 0.5
+    rig.controller.submit(rig.segment(goal))
+    rig.run(0.3)
+    status = rig.controller.status
+    progress = status.progress
+    paused = np.array(rig.run(0.4, age=0.025))  # the state stopped updating 25 ms ago
+    assert status.fault and not status.lost and status.fault_age == pytest.approx(0.025)
+    assert status.state is SegmentState.RUNNING  # paused, not failed
+    v = np.diff(paused, axis=0) / DT
+    assert np.abs(v[-20:]).max() < 1e-9  # slowed to a stop within pause_time (0.2 s)
+    assert np.abs(np.diff(v, axis=0) / DT).max() <= 6.0 * (1 + 1e-6)
+    assert status.progress < 0.9
+    assert status.progress > progress
+    rig.run(rig.controller._segment.motion.duration + 0.5)  # fresh states: it resumes
+    assert not status.fault
+    assert status.state is SegmentState.SUCCEEDED and status.code is ResultCode.SUCCESSFUL
+    np.testing.assert_allclose(rig.plant.q[:7], goal, atol=0.005)
+
+
+def test_lost_joint_states_fail_the_segment_and_hold() -> None:
     rig = Rig()
     rig.controller.submit(rig.segment(ARM_HOME + 0.5))
     rig.run(0.3)
-    rig.run(0.3, age=0.025)  # the state stopped updating 25 ms ago
+    rig.run(0.1, age=0.025)
+    rig.run(0.3, age=1.2)  # past lost_timeout (1 s)
     status = rig.controller.status
-    assert status.fault and status.fault_age == pytest.approx(0.025)
+    assert status.fault and status.lost and status.fault_age == pytest.approx(1.2)
     assert status.code is ResultCode.STATE_LOST and status.state is SegmentState.FAILED
-    held = rig.run(0.2, age=0.5)
+    held = rig.run(0.2, age=1.5)
     assert np.abs(held[-1] - held[0]).max() < 1e-12
     rig.run(0.01)  # fresh states again: the fault clears, the robot still holds
-    assert not status.fault
+    assert not status.fault and not status.lost
+    assert status.state is SegmentState.FAILED
+
+
+def test_settings_reject_a_lost_timeout_below_the_state_timeout() -> None:
+    with pytest.raises(ControlError, match="lost_timeout"):
+        ControllerSettings(state_timeout=0.05, lost_timeout=0.01)
 
 
 def test_cancel_decelerates_within_the_limits() -> None:

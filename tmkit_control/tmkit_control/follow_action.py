@@ -173,7 +173,7 @@ class FollowServer:
         if status.code is ResultCode.STATE_LOST:
             return (
                 f"joint states stopped arriving (none for {status.fault_age * 1000:.1f} ms, "
-                f"more than {self.node.params.state_timeout * 1000:g} ms): holding position"
+                f"more than {self.node.params.lost_timeout * 1000:g} ms): holding position"
             )
         name = self.node.joints.names[status.failed_joint] if status.failed_joint >= 0 else "?"
         which = "path" if status.code is ResultCode.PATH_TOLERANCE_VIOLATED else "goal"

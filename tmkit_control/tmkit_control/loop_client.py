@@ -171,6 +171,7 @@ class LoopClient:
             setattr(status, name, float(s[_INDEX[name]]))
         status.failed_joint = int(s[_INDEX["failed_joint"]])
         status.fault = bool(s[_INDEX["fault"]])
+        status.lost = bool(s[_INDEX["lost"]])
         status.ticks = int(s[_INDEX["ticks"]])
         status.reference[:] = arrays["reference"]
         status.desired[:] = arrays["desired"]

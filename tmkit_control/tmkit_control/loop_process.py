@@ -46,7 +46,7 @@ STATUS_FIELDS = (
     "tag", "state", "code", "stopping", "progress", "segment_time", "tracking_error",
     "max_tracking_error", "max_workspace_error", "failed_joint", "failed_error",
     "failed_limit", "fault", "fault_age", "ticks", "initialized", "workspace_error_norm",
-    "qp_failures", "qp_time",
+    "qp_failures", "qp_time", "lost",
 )  # fmt: skip
 STATUS_ARRAYS = ("reference", "desired", "measured", "command_p", "command_v")
 
@@ -191,7 +191,7 @@ class _Loop:
         s[12], s[13], s[14] = status.fault, status.fault_age, status.ticks
         s[15], s[16] = 1.0, command.workspace_error_norm
         s[17] = self._qp_failures()
-        s[18] = command.qp_time
+        s[18], s[19] = command.qp_time, status.lost
         np.copyto(self.workspace, command.workspace_error)
         reference, desired, measured, command_p, command_v = self.status_arrays
         np.copyto(reference, status.reference)

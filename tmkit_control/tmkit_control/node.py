@@ -12,8 +12,10 @@ publisher thread for the commands), and the actions, services and reports on thi
 Parameters (see config/control_node.yaml): ``rate`` (Hz), ``scene_files`` (empty:
 the scene node's /scene/get_scene), ``package_dirs``, ``joints`` (empty: every
 variable of the scene), ``end_effectors``, ``gripper_joints``, ``gripper_open``,
-``gripper_closed``, ``gripper_speed``, ``acceleration_limit``, ``velocity_scale``,
-``state_timeout``, the default tolerances, the workspace term's gain and weights,
+``gripper_closed``, ``gripper_speed``, ``acceleration_limit`` or
+``acceleration_time``, ``velocity_scale``, ``state_timeout`` (a pause),
+``lost_timeout`` (a failure), ``pause_time``, the default tolerances, the workspace
+term's gain and weights,
 the grasp checks, ``busy_wait``, ``realtime_priority``, ``state_rate``,
 ``statistics_period``, ``object_poses_topic``.
 
@@ -110,7 +112,8 @@ class ControlNode(Node):
         self.graph = self.scene_link.load(p)
         self.joints = JointSet.from_graph(
             self.graph,
-            acceleration=p.acceleration_limit,
+            acceleration=p.acceleration_limit or None,
+            acceleration_time=p.acceleration_time,
             velocity_scale=p.velocity_scale,
             names=p.joints or None,
         )
@@ -131,7 +134,11 @@ class ControlNode(Node):
                     orientation_weight=p.orientation_weight,
                     qp=QPSettings(regularization=p.regularization),
                 ),
-                controller=ControllerSettings(state_timeout=p.state_timeout),
+                controller=ControllerSettings(
+                    state_timeout=p.state_timeout,
+                    lost_timeout=p.lost_timeout,
+                    pause_time=p.pause_time,
+                ),
                 period=period,
                 sim_time=self.sim_time,
                 busy_wait=p.busy_wait,
@@ -302,7 +309,8 @@ class ControlNode(Node):
         if status.fault:
             return (
                 f"joint states stale (none for more than {self.params.state_timeout * 1000:.0f} ms;"
-                f" seen at {status.fault_age * 1000:.1f} ms): holding"
+                f" {status.fault_age * 1000:.1f} ms now): "
+                + ("the motion failed; holding" if status.lost else "the motion pauses")
             )
         if status.stopping:
             return "stopping"
@@ -310,6 +318,12 @@ class ControlNode(Node):
 
     def _publish_statistics(self) -> None:
         summary = self.loop.statistics()
+        gap = self.state.take_gap()
+        if gap > 0.5 * self.params.state_timeout:
+            self.get_logger().warning(
+                f"joint states came up to {gap * 1000:.1f} ms apart in the last "
+                f"{summary.window:.1f} s (a stalled publisher, or this process busy)"
+            )
         self.statistics_pub.publish(
             statistics_msg(summary, self.ros_clock.now().to_msg(), self.loop.scheduling)
         )

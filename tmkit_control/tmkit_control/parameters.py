@@ -25,9 +25,12 @@ class ControlParameters:
     gripper_open: tuple[float, ...] = ()
     gripper_closed: tuple[float, ...] = ()
     gripper_speed: float = 0.05
-    acceleration_limit: float = 4.0
+    acceleration_limit: float = 0.0
+    acceleration_time: float = 0.4
     velocity_scale: float = 1.0
     state_timeout: float = 0.020
+    lost_timeout: float = 1.0
+    pause_time: float = 0.2
     start_tolerance: float = 0.05
     path_tolerance: float = 0.1
     goal_tolerance: float = 0.01
@@ -53,9 +56,11 @@ _POSITIVE = (
     "rate",
     "scene_timeout",
     "gripper_speed",
-    "acceleration_limit",
+    "acceleration_time",
     "velocity_scale",
     "state_timeout",
+    "lost_timeout",
+    "pause_time",
     "start_tolerance",
     "path_tolerance",
     "goal_tolerance",
@@ -75,6 +80,7 @@ _NON_NEGATIVE = (
     "regularization",
     "busy_wait",
     "correction_ramp",
+    "acceleration_limit",
 )
 
 

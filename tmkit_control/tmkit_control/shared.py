@@ -33,13 +33,10 @@ class SharedArrays:
             size += (nbytes + _ALIGN - 1) // _ALIGN * _ALIGN
         self.layout = dict(layout)
         self._memory = shared_memory.SharedMemory(name=name, create=create, size=max(size, 1))
+        # (A process started with the spawn method shares its parent's resource tracker:
+        # attaching registers the same name again, which is harmless; only the creator
+        # unlinks it, and that unregisters it.)
         self._owner = create
-        if not create:
-            # Python registers attached blocks for removal at exit too; only the creator
-            # may remove this one.
-            from multiprocessing import resource_tracker
-
-            resource_tracker.unregister(self._memory._name, "shared_memory")  # type: ignore[attr-defined]
         self.arrays: dict[str, np.ndarray] = {}
         for key, (shape, dtype) in layout.items():
             array = np.ndarray(shape, dtype=dtype, buffer=self._memory.buf, offset=offsets[key])

@@ -35,6 +35,7 @@ class JointStateInput:
         self._source = np.zeros(0, dtype=np.intp)  # message index of each mapped joint
         self._target = np.zeros(0, dtype=np.intp)  # joint index it fills
         self.arrival = -1.0  # monotonic time of the latest message, s (-1: none yet)
+        self.longest_gap = 0.0  # longest time between two messages since the last take_gap()
         self.stamp = 0.0  # its header stamp, s
         self.count = 0
         self.complete = False
@@ -68,6 +69,8 @@ class JointStateInput:
             self._previous_q[self._target] = values
             self._previous_stamp = stamp
             self._seen[self._target] = True
+            if self.arrival >= 0.0:
+                self.longest_gap = max(self.longest_gap, arrival - self.arrival)
             self.arrival, self.stamp = arrival, stamp
             self.count += 1
             if not self.complete:
@@ -83,6 +86,12 @@ class JointStateInput:
         self._message_names = list(names)
         self._source = np.array(source, dtype=np.intp)
         self._target = np.array(target, dtype=np.intp)
+
+    def take_gap(self) -> float:
+        """The longest gap between messages since the last call (and start anew), s."""
+        with self._lock:
+            gap, self.longest_gap = self.longest_gap, 0.0
+            return gap
 
     def missing(self) -> list[str]:
         """Controlled joints never seen in a message."""

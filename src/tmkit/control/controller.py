@@ -7,8 +7,10 @@ end of the tick. In between it
 - activates a segment handed over by :meth:`Controller.submit` (at the tick
   boundary: the mailbox is the only thing shared with other threads, under a lock
   held for a few assignments);
-- holds and reports a fault when the joint state is older than ``state_timeout``
-  (``STATE_LOST`` for a running segment);
+- pauses when the joint state is older than ``state_timeout`` (a fault, reported):
+  the segment's clock slows to a stop within ``pause_time`` so the reference holds on
+  the path, and speeds up again when states return; a fault that lasts past
+  ``lost_timeout`` ends a running segment (``STATE_LOST``) and holds;
 - evaluates the segment's motion at the end of the tick into the joint reference
   (joints not in the motion keep their reference: they hold);
 - checks the tracking error (where the previous tick aimed minus the measured
@@ -50,15 +52,28 @@ class SegmentState(enum.IntEnum):
 
 @dataclass(frozen=True)
 class ControllerSettings:
-    """``state_timeout`` s without a joint state before holding; ``rest_velocity``
+    """``state_timeout`` s without a joint state before the segment pauses (a fault);
+    ``lost_timeout`` s before a paused segment fails (``STATE_LOST``); ``pause_time`` s
+    for the segment's clock to slow from full speed to a stop (and back); ``rest_velocity``
     (rad/s) below which a stopping robot counts as at rest."""
 
     state_timeout: float = 0.020
+    lost_timeout: float = 1.0
+    pause_time: float = 0.2
     rest_velocity: float = 1e-3
 
     def __post_init__(self) -> None:
-        if not (self.state_timeout > 0.0 and self.rest_velocity > 0.0):
-            raise ControlError("state_timeout and rest_velocity must be above 0")
+        values = (self.state_timeout, self.lost_timeout, self.pause_time, self.rest_velocity)
+        if not all(v > 0.0 for v in values):
+            raise ControlError(
+                "state_timeout, lost_timeout, pause_time and rest_velocity must be above 0, "
+                f"got {values}"
+            )
+        if self.lost_timeout < self.state_timeout:
+            raise ControlError(
+                f"lost_timeout ({self.lost_timeout} s) is below state_timeout "
+                f"({self.state_timeout} s)"
+            )
 
 
 class LoopStatus:
@@ -78,8 +93,9 @@ class LoopStatus:
         self.failed_joint = -1  # joint-set index of the violation, or -1
         self.failed_error = 0.0
         self.failed_limit = 0.0
-        self.fault = False  # joint state older than the timeout
-        self.fault_age = 0.0  # its age when the fault was seen
+        self.fault = False  # joint state older than state_timeout: the segment pauses
+        self.fault_age = 0.0  # the state's age in the latest faulty tick
+        self.lost = False  # older than lost_timeout: a running segment failed
         self.ticks = 0
         self.reference = np.zeros(n)  # joint reference at the end of the last tick
         # Where the last tick wanted the joints to be at its own time (the reference with
@@ -100,7 +116,9 @@ class Controller:
         self._offset_start = np.zeros(n)
         self._error = np.zeros(n)
         self._segment: Segment | None = None
-        self._t0 = 0.0
+        self._tau = 0.0  # the segment's own clock: s of its motion done
+        self._rate = 1.0  # how fast that clock runs (0 while paused)
+        self._last_now = 0.0
         self._running = False
         self._stopping = False
         self._initialized = False
@@ -157,14 +175,17 @@ class Controller:
         self._check_state(state_age)
         segment = self._segment
         if segment is not None:
-            t = now + (dt if lead is None else lead) - self._t0
+            self._advance_clock(now, status.fault)
+            t = self._tau + (dt if lead is None else lead) * self._rate
             motion = segment.motion
             motion.evaluate(t, inp.q_ref, inp.v_ref)
+            if self._rate < 1.0:
+                np.multiply(inp.v_ref, self._rate, out=inp.v_ref)
             progress = motion.progress(t)
             status.progress = progress
-            status.segment_time = now - self._t0
-            if self._running and not status.fault:
-                self._check_tolerances(segment, q, now - self._t0)
+            status.segment_time = self._tau
+            if self._running and not status.fault and self._rate == 1.0:
+                self._check_tolerances(segment, q, self._tau)
             if segment.offset is OffsetMode.FREE:
                 inp.free_offset = True
             elif segment.offset is OffsetMode.HOLD:
@@ -194,7 +215,8 @@ class Controller:
             stop, self._stop_requested = self._stop_requested, False
         status = self.status
         if segment is not None:
-            self._segment, self._t0 = segment, now
+            self._segment = segment
+            self._tau, self._rate, self._last_now = 0.0, 1.0, now
             self._running, self._stopping = True, False
             command = self.tracker.command
             np.subtract(command.positions, self._input.q_ref, out=self._offset_start)
@@ -212,14 +234,27 @@ class Controller:
 
     def _check_state(self, age: float) -> None:
         status = self.status
-        stale = age > self.settings.state_timeout
-        if stale and not status.fault:
+        if age > self.settings.state_timeout:
             status.fault, status.fault_age = True, age
-            if self._running:
-                self._end(SegmentState.FAILED, ResultCode.STATE_LOST)
-            self._begin_stop()
-        elif not stale and status.fault:
-            status.fault = False
+            if age > self.settings.lost_timeout and not status.lost:
+                status.lost = True
+                if self._running:
+                    self._end(SegmentState.FAILED, ResultCode.STATE_LOST)
+                self._begin_stop()
+        elif status.fault:
+            status.fault = status.lost = False
+
+    def _advance_clock(self, now: float, paused: bool) -> None:
+        """Move the segment's clock on by the time since the last tick at its rate, and
+        ramp the rate towards 0 (``paused``) or 1 over ``pause_time``."""
+        step = max(now - self._last_now, 0.0)
+        self._last_now = now
+        self._tau += self._rate * step
+        change = step / self.settings.pause_time
+        if paused:
+            self._rate = max(self._rate - change, 0.0)
+        elif self._rate < 1.0:
+            self._rate = min(self._rate + change, 1.0)
 
     def _check_tolerances(self, segment: Segment, q: FloatArray, t: float) -> None:
         status, motion = self.status, segment.motion

@@ -119,7 +119,7 @@ class PlanExecution:
                 code, message = self._stop_code or (ResultCode.CANCELED, "canceled")
                 return [self._finish(code, message)]
             return []
-        if status.fault and self.phase is not Phase.MOVING:
+        if status.lost and self.phase is not Phase.MOVING:
             return self._fail(ResultCode.STATE_LOST, _stale(status))
         dropped = self._check_held(sensing)
         if dropped:
@@ -369,5 +369,5 @@ class PlanExecution:
 def _stale(status: LoopStatus) -> str:
     return (
         f"joint states stopped arriving (none for {status.fault_age * 1000:.1f} ms): "
-        "the controller holds position"
+        "the controller stopped the motion and holds position"
     )

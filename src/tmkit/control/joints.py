@@ -109,7 +109,8 @@ class JointSet:
         cls,
         graph: SceneGraph,
         *,
-        acceleration: float | Mapping[str, float],
+        acceleration: float | Mapping[str, float] | None = None,
+        acceleration_time: float | None = None,
         default_velocity: float = 1.0,
         velocity_scale: float = 1.0,
         names: Sequence[str] | None = None,
@@ -117,7 +118,9 @@ class JointSet:
         """The joints of ``graph``'s configuration variables (all, or ``names`` in that
         order). Velocity limits are the scene's (``default_velocity`` where it has none)
         times ``velocity_scale``; ``acceleration`` is one limit for all joints or one per
-        name (names not listed get the value of the key ``"*"`` if present)."""
+        name (names not listed get the value of the key ``"*"`` if present); without it,
+        each joint's is its velocity limit over ``acceleration_time`` s (the motion
+        layer's convention: full speed in that time)."""
         table = graph.variables
         chosen = list(table.names) if names is None else list(names)
         unknown = [n for n in chosen if n not in table]
@@ -134,7 +137,14 @@ class JointSet:
                 (limit if limit is not None and math.isfinite(limit) else default_velocity)
                 * velocity_scale
             )
-        if isinstance(acceleration, Mapping):
+        if acceleration is None:
+            if acceleration_time is None or not acceleration_time > 0.0:
+                raise ControlError(
+                    "joint acceleration limits need an acceleration or an acceleration_time "
+                    f"above 0, got {acceleration_time}"
+                )
+            accel = [v / acceleration_time for v in velocity]
+        elif isinstance(acceleration, Mapping):
             missing = [n for n in chosen if n not in acceleration and "*" not in acceleration]
             if missing:
                 raise ControlError(f"no acceleration limit for joint(s) {', '.join(missing)}")
