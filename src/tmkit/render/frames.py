@@ -46,14 +46,14 @@ class View:
     """How pictures are drawn: ``width`` × ``height`` pixels, the ``camera`` (``fit``,
     ``overview`` or a camera of the model), whether lights cast ``shadows`` (about three
     times slower on the CPU), and the antialiasing ``samples`` per pixel (MuJoCo's
-    ``offsamples``: on llvmpipe 4 samples cost about three times 2, and 2 look almost
-    the same; 0 leaves edges jagged)."""
+    ``offsamples``; on llvmpipe 2 and 4 cost the same, measured interleaved, and 0 about
+    half as much with jagged edges)."""
 
     width: int = 640
     height: int = 480
     camera: str = FIT_CAMERA
     shadows: bool = False
-    samples: int = 2
+    samples: int = 4
 
     def __post_init__(self) -> None:
         if not 0 <= self.samples <= MAX_SAMPLES:
