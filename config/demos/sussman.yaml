@@ -5,5 +5,5 @@ graph: ../graphs/default.yaml
 parameters:
   recorder: {output: "{out}/recording.mcap"}
   scene: {scene_files: [config/domains/sussman/sussman-start.robray]}
-stages: [scene, plan, execute]
+stages: [scene, plan, execute, render]
 plan: {domain: sussman, problem: sussman, timeout: 300}

@@ -35,6 +35,15 @@ def test_out_is_substituted_in_parameters(tmp_path: Path) -> None:
         ("graph: g.yaml\nstages: [plan]\n", "the stages plan/execute need a 'plan' request"),
         ("- a\n", "the file holds no mapping"),
         ("graph: [\n", "cannot read the demo description"),
+        (
+            "graph: g.yaml\nstages: [scene]\nplacement_tolerance: -1\n",
+            "'placement_tolerance' is -1",
+        ),
+        ("graph: g.yaml\nstages: [scene]\nup_timeout: .nan\n", "'up_timeout' is nan"),
+        (
+            "graph: g.yaml\nstages: [plan]\nplan: {domain: d, timeout: soon}\n",
+            "'timeout' is 'soon'",
+        ),
     ],
 )
 def test_malformed_demos_name_the_file_and_problem(tmp_path: Path, text: str, message: str) -> None:
@@ -48,3 +57,10 @@ def test_malformed_demos_name_the_file_and_problem(tmp_path: Path, text: str, me
 def test_an_unknown_demo_lists_the_shipped_ones() -> None:
     with pytest.raises(DemoError, match=r"expected one of: .*scene"):
         read_demo(CONFIG, "no-such-demo")
+
+
+def test_the_placement_tolerance_defaults_to_one_centimetre(tmp_path: Path) -> None:
+    (tmp_path / "d.yaml").write_text("graph: g.yaml\nstages: [scene]\n")
+    assert read_demo(tmp_path, "d").placement_tolerance == 0.01
+    (tmp_path / "e.yaml").write_text("graph: g.yaml\nstages: [scene]\nplacement_tolerance: 0.005\n")
+    assert read_demo(tmp_path, "e").placement_tolerance == 0.005

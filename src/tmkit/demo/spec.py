@@ -14,6 +14,7 @@ and the planning request (domain, problem) for the stages that plan. Example::
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,7 +25,15 @@ from tmkit.errors import TmkitError, one_of
 
 #: Every stage a demo may list, in the order they make sense.
 STAGES = ("scene", "plan", "execute", "render")
-_KEYS = ("description", "graph", "parameters", "stages", "plan", "up_timeout")
+_KEYS = (
+    "description",
+    "graph",
+    "parameters",
+    "stages",
+    "plan",
+    "up_timeout",
+    "placement_tolerance",
+)
 _PLAN_KEYS = ("domain", "problem", "goal_scene", "timeout")
 
 
@@ -50,6 +59,7 @@ class DemoSpec:
     parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
     plan: PlanRequest | None = None
     up_timeout: float = 120.0  # s for the whole graph to come up
+    placement_tolerance: float = 0.01  # m an executed object may end from its planned pose
 
     def node_parameters(self, out: Path) -> dict[str, dict[str, Any]]:
         """The inline parameters with ``{out}`` replaced by ``out``."""
@@ -130,7 +140,7 @@ def read_demo(directory: Path, name: str) -> DemoSpec:
             domain=request["domain"],
             problem=str(request.get("problem", "")),
             goal_scene=str(request.get("goal_scene", "")),
-            timeout=float(request.get("timeout", 600.0)),
+            timeout=_positive(request, "timeout", 600.0, path),
         )
     _expect(
         plan is not None or not {"plan", "execute"} & set(stages),
@@ -146,5 +156,15 @@ def read_demo(directory: Path, name: str) -> DemoSpec:
         stages=tuple(stages),
         parameters={str(k): dict(v) for k, v in parameters.items()},
         plan=plan,
-        up_timeout=float(data.get("up_timeout", 120.0)),
+        up_timeout=_positive(data, "up_timeout", 120.0, path),
+        placement_tolerance=_positive(data, "placement_tolerance", 0.01, path),
     )
+
+
+def _positive(data: dict[str, Any], key: str, default: float, path: Path) -> float:
+    value = data.get(key, default)
+    ok = isinstance(value, int | float) and not isinstance(value, bool)
+    _expect(
+        ok and math.isfinite(value) and value > 0, path, f"'{key}' is {value!r}", "a number above 0"
+    )
+    return float(value)
