@@ -106,7 +106,8 @@ def test_a_request_becomes_its_problem(sussman) -> None:
     named = sussman.problem("c-aside", goal_scene="tower")
     assert named.goal_scene is not None
     own = sussman.problem("sussman-from-file")
-    assert own.start_scene is not sussman.scene and own.start_scene["block_c"].parent == "block_a"
+    # The problem's own start scene: here the domain's files, so the loaded graph is shared.
+    assert own.start_scene is not None and own.start_scene["block_c"].parent == "block_a"
     assert sussman.options(TmpOptions(max_steps=4)).max_steps == 10  # the domain's default
 
 

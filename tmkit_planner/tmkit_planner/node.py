@@ -35,6 +35,7 @@ from std_msgs.msg import Header
 
 from tmkit.errors import TmkitError
 from tmkit.plan.text import format_plan
+from tmkit.scene.meshes import MeshCache
 from tmkit.semantics.errors import SemanticsError
 from tmkit.task.errors import TaskError
 from tmkit.task.writer import problem_text
@@ -93,7 +94,10 @@ class PlannerNode(Node):
         )
         began = time.monotonic()
         specs = read_registry(str(value("domains_file")))
-        self.domains: dict[str, LoadedDomain] = {name: load_domain(s) for name, s in specs.items()}
+        meshes = MeshCache()  # the domains share their robot's meshes: each is read once
+        self.domains: dict[str, LoadedDomain] = {
+            name: load_domain(s, meshes) for name, s in specs.items()
+        }
         self.group = ReentrantCallbackGroup()
         self.lock = threading.Lock()
         self.active = 0

@@ -46,18 +46,21 @@ def load_scene(
     search_path: SearchPath | None = None,
     package_dirs: Iterable[str | Path] = (),
     load_meshes: bool = True,
+    mesh_cache: MeshCache | None = None,
 ) -> SceneGraph:
     """The scene graph composed of ``sources`` in order (see the module docstring).
 
     ``package_dirs`` are searched first for ``package://`` URIs, before
     ``search_path`` (default: :func:`~tmkit.scene.packages.default_search_path`).
     With ``load_meshes=False`` mesh files are only checked to exist (their
-    :class:`~tmkit.scene.geometry.Mesh` has ``data=None``): quick checks.
+    :class:`~tmkit.scene.geometry.Mesh` has ``data=None``): quick checks. A
+    ``mesh_cache`` shared by several loads reads each mesh file once for all of them.
     """
     if not sources:
         raise SceneError("no scene sources given", expected="one or more scene files")
     path = (search_path or default_search_path()).extended(package_dirs)
-    composer = _Composer(root, path, MeshCache() if load_meshes else None)
+    meshes = (mesh_cache if mesh_cache is not None else MeshCache()) if load_meshes else None
+    composer = _Composer(root, path, meshes)
     for source in sources:
         composer.top_level(str(source))
     return composer.finish()

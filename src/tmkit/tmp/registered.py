@@ -17,6 +17,7 @@ from tmkit.plan.model import PlanHeader
 from tmkit.scene.compose import load_scene
 from tmkit.scene.config import Configuration
 from tmkit.scene.graph import SceneGraph
+from tmkit.scene.meshes import MeshCache
 from tmkit.semantics.loader import load_semantics
 from tmkit.semantics.registry import DomainSemantics
 from tmkit.task.domain_parser import parse_domain_file
@@ -99,13 +100,20 @@ class LoadedDomain:
         )
 
 
-def load_domain(spec: DomainSpec) -> LoadedDomain:
-    """Load every file of ``spec`` (errors name the file, line and column)."""
+def load_domain(spec: DomainSpec, mesh_cache: MeshCache | None = None) -> LoadedDomain:
+    """Load every file of ``spec`` (errors name the file, line and column); a
+    ``mesh_cache`` shared by the domains of a registry reads each mesh once."""
     dirs = spec.package_dirs
+    meshes = mesh_cache if mesh_cache is not None else MeshCache()
+    scene = load_scene(spec.scene_files, package_dirs=dirs, mesh_cache=meshes)
     scenes: dict[tuple[str, ...], SceneGraph] = {}
     for problem in spec.problems.values():
         if problem.start_scene and problem.start_scene not in scenes:
-            scenes[problem.start_scene] = load_scene(problem.start_scene, package_dirs=dirs)
+            scenes[problem.start_scene] = (
+                scene
+                if tuple(problem.start_scene) == tuple(spec.scene_files)
+                else load_scene(problem.start_scene, package_dirs=dirs, mesh_cache=meshes)
+            )
         if problem.goal_scene and problem.goal_scene not in scenes:
             scenes[problem.goal_scene] = load_scene(
                 problem.goal_scene, package_dirs=dirs, load_meshes=False
@@ -118,7 +126,7 @@ def load_domain(spec: DomainSpec) -> LoadedDomain:
         spec=spec,
         domain=domain,
         semantics=load_semantics(spec.semantics),
-        scene=load_scene(spec.scene_files, package_dirs=dirs),
+        scene=scene,
         facts=tuple(parse_problem_file(f, domain) for f in spec.facts),
         scenes=scenes,
     )
