@@ -14,3 +14,7 @@ scene:
     publish_rate: 30.0
     # Frames with geometry of this type are movable objects (published on /tf).
     movable_type: moveable
+    # Where the scene revision and the frames moved since load (grasps) are kept, rewritten
+    # atomically before each reparent or reset is answered; empty: not kept. A node
+    # restarted in the same launch restores it (the default graph sets one).
+    state_file: ""

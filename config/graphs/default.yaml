@@ -27,6 +27,9 @@ nodes:
     package: tmkit_scene
     executable: scene_node
     param_files: [../scene_node.yaml]
+    # A restarted scene node takes up the revision and grasps where the killed one left
+    # them (kept in this file, relative to the directory tmkit launch runs in).
+    parameters: {state_file: out/scene_state.json}
     ready:
       services: [/scene/get_scene, /scene/apply_reparent]
       timeout: 60.0

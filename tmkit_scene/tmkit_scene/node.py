@@ -8,6 +8,13 @@ Parameters:
   ``publish_rate`` (double, default 30): Hz of /tf for joints and movable objects.
   ``movable_type`` (string, default ``moveable``): geometry of this type makes its frame
       movable (on /tf, since grasps reparent it); reparented frames become movable too.
+  ``state_file`` (string, default empty: none): where the scene revision and the frames
+      moved since load are kept (:mod:`tmkit.scene.state_file`), rewritten atomically on
+      every reparent and reset before it is answered. A node started again in the same
+      launch (the launcher's ``TMKIT_LAUNCH_ID``) with the same ``scene_files`` restores
+      it, so a killed and restarted scene node keeps its revision and its grasps; a new
+      launch starts from the loaded scene. A state file that cannot be written at start
+      is a clear exit (2); a reparent whose state cannot be written is refused.
 
 Publishes /robot_description (std_msgs/String, transient local), /tf_static (fixed
 frames that are not movable, transient local), /tf (joints from /joint_states, and
@@ -20,7 +27,9 @@ refuses are answered with a reason, never a crash.
 
 from __future__ import annotations
 
+import os
 import sys
+from pathlib import Path
 
 import rclpy
 from builtin_interfaces.msg import Time
@@ -35,6 +44,7 @@ from visualization_msgs.msg import MarkerArray
 
 from tmkit.errors import TmkitError
 from tmkit.scene import SceneGraph
+from tmkit.scene.state_file import read_state, restore_scene, scene_state, write_state
 from tmkit_interfaces.msg import ReparentEvent
 from tmkit_interfaces.msg import SceneGraph as SceneGraphMsg
 from tmkit_interfaces.srv import ApplyReparent, GetScene, ResetScene
@@ -42,6 +52,8 @@ from tmkit_scene.convert import markers_msg, reparent_msg, scene_msg, transforms
 
 EXIT_OK = 0
 EXIT_BAD_SCENE = 2
+#: The environment variable naming the launch a node runs in (set by ``tmkit launch``).
+LAUNCH_ID = "TMKIT_LAUNCH_ID"
 
 
 class BadParameterError(Exception):
@@ -73,6 +85,7 @@ class SceneNode(Node):
         self.declare_parameter("root_frame", "world")
         self.declare_parameter("publish_rate", 30.0)
         self.declare_parameter("movable_type", "moveable")
+        self.declare_parameter("state_file", "")
         files = [f for f in self.get_parameter("scene_files").value if f]
         if not files:
             raise BadParameterError("scene_files is empty: give one or more scene sources")
@@ -87,6 +100,12 @@ class SceneNode(Node):
         self.config = self.graph.variables.default()
         self.revision = 1
         self.reparented: set[str] = set()
+        self.sources = tuple(files)
+        self.session = os.environ.get(LAUNCH_ID, "")
+        state_file = str(self.get_parameter("state_file").value)
+        self.state_path = Path(state_file) if state_file else None
+        if self.state_path is not None:
+            self.restore(self.state_path)
         self.dynamic: list[str] = []  # frames on /tf: joints and movable frames
         self.description_pub = self.create_publisher(String, "/robot_description", LATCHED)
         self.static_pub = self.create_publisher(TFMessage, "/tf_static", LATCHED)
@@ -105,6 +124,33 @@ class SceneNode(Node):
             f"scene of {len(self.graph)} frames, {len(self.graph.variables)} variables "
             f"from {', '.join(files)}"
         )
+
+    # ------------------------------------------------------------ persistence
+    def restore(self, path: Path) -> None:
+        """The state of ``path`` when it is this launch's and this scene's; then write
+        it (or the fresh state) back, so an unwritable state file shows at once."""
+        path.parent.mkdir(parents=True, exist_ok=True)
+        state = read_state(path)
+        if state is not None and state.session == self.session and state.sources == self.sources:
+            self.graph = restore_scene(self.loaded, state, f"the scene state {path}")
+            self.revision = state.revision
+            self.reparented = {m.frame for m in state.moved}
+            self.get_logger().info(
+                f"restored scene revision {self.revision} from {path} "
+                f"({len(state.moved)} frame(s) moved since load)"
+            )
+        elif state is not None:
+            self.get_logger().info(
+                f"the scene state {path} is of another launch or scene: starting from the "
+                "loaded scene"
+            )
+        self.persist(self.graph, self.revision)
+
+    def persist(self, graph: SceneGraph, revision: int) -> None:
+        """Write the state of ``graph`` at ``revision`` (SceneError if it cannot be)."""
+        if self.state_path is not None:
+            state = scene_state(self.loaded, graph, revision, self.sources, self.session)
+            write_state(self.state_path, state)
 
     # ------------------------------------------------------------ publishing
     def stamp(self) -> Time:
@@ -170,6 +216,14 @@ class SceneNode(Node):
             response.revision = self.revision
             self.get_logger().warning(f"reparent refused: {error.message}")
             return response
+        try:
+            self.persist(graph, self.revision + 1)
+        except TmkitError as error:
+            response.success = False
+            response.reason = f"reparent not made: {error}"
+            response.revision = self.revision
+            self.get_logger().error(response.reason)
+            return response
         self.graph = graph
         self.revision += 1
         self.reparented.add(request.frame)
@@ -188,6 +242,14 @@ class SceneNode(Node):
     def on_reset(
         self, request: ResetScene.Request, response: ResetScene.Response
     ) -> ResetScene.Response:
+        try:
+            self.persist(self.loaded, self.revision + 1)
+        except TmkitError as error:
+            response.success = False
+            response.message = f"reset not made: {error}"
+            response.revision = self.revision
+            self.get_logger().error(response.message)
+            return response
         self.graph = self.loaded
         self.reparented.clear()
         self.revision += 1
@@ -206,6 +268,9 @@ def main(argv: list[str] | None = None) -> int:
             node = SceneNode()
         except TmkitError as error:
             rclpy.logging.get_logger("scene").error(f"cannot load the scene:\n{error}")
+            return EXIT_BAD_SCENE
+        except OSError as error:
+            rclpy.logging.get_logger("scene").error(f"cannot use the state file: {error}")
             return EXIT_BAD_SCENE
         except (ParameterException, BadParameterError) as error:
             rclpy.logging.get_logger("scene").error(f"bad parameters: {error}")

@@ -39,11 +39,23 @@ def _die_with_parent(parent_pid: int) -> Callable[[], None]:
     return in_child
 
 
-def spawn(node: ResolvedNode, cwd: Path | None = None) -> subprocess.Popen[bytes]:
-    """Start ``node``: stdout and stderr are non-blocking pipes, stdin is /dev/null."""
+#: The environment variable that names the launch a node process belongs to.
+LAUNCH_ID_VARIABLE = "TMKIT_LAUNCH_ID"
+
+
+def spawn(
+    node: ResolvedNode, cwd: Path | None = None, launch_id: str = ""
+) -> subprocess.Popen[bytes]:
+    """Start ``node``: stdout and stderr are non-blocking pipes, stdin is /dev/null.
+    ``launch_id`` (when given) is in its environment as ``TMKIT_LAUNCH_ID``: the same for
+    every process of one launch, restarts included (the scene node keys its persisted
+    state on it)."""
+    env = dict(node.env)
+    if launch_id:
+        env[LAUNCH_ID_VARIABLE] = launch_id
     popen = subprocess.Popen(
         list(node.argv),
-        env=dict(node.env),
+        env=env,
         cwd=cwd,
         stdin=subprocess.DEVNULL,
         stdout=subprocess.PIPE,

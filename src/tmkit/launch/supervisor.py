@@ -103,6 +103,9 @@ class Supervisor:
         os.set_blocking(self._wake_read, False)
         os.set_blocking(self._wake_write, False)
         self._selector = selectors.DefaultSelector()
+        #: Names this launch to its nodes (TMKIT_LAUNCH_ID): unique per launch, kept
+        #: across restarts.
+        self.launch_id = f"{os.getpid()}-{time.time_ns()}"
 
     # -- control, safe to call from a signal handler -------------------------------
     def request_stop(self, reason: str) -> None:
@@ -161,7 +164,7 @@ class Supervisor:
 
     def _start(self, run: _Run, now: float) -> None:
         try:
-            popen = spawn(run.node, self._cwd)
+            popen = spawn(run.node, self._cwd, self.launch_id)
         except OSError as error:
             why = spawn_error_text(run.node, error)
             self._event(EventKind.FAILED_TO_START, run, f"cannot start: {why}")
