@@ -52,3 +52,24 @@ domains:
         start_scene: [domains/blocks/blocks-4-start.robray]
         goal_scene: [domains/blocks/blocks-4-goal.robray]
     defaults: {max_steps: 16}
+
+  table:
+    description: Setting a table with the Baxter (the seed's Figs. 1 and 9) - two glasses and two bowls from the shelves to two place settings, each arm on its own side.
+    scene_files: [domains/table/table-start.robray]
+    pddl: domains/table/domain.pddl
+    semantics: domains/table/semantics.py
+    default_problem: table
+    problems:
+      table:
+        description: each setting gets its glass and its bowl (glass_a, bowl_a left; glass_b, bowl_b right).
+        goal_scene: [domains/table/table-goal.robray]
+      table-from-file:
+        description: the same, from the domain's own start scene (not the live scene).
+        start_scene: [domains/table/table-start.robray]
+        goal_scene: [domains/table/table-goal.robray]
+      left-only:
+        description: only the left setting; the right items stay on their shelf.
+        goal_facts: ["(AT glass_a left_setting_glass)", "(AT bowl_a left_setting_bowl)"]
+    goal_scenes:
+      set: [domains/table/table-goal.robray]
+    defaults: {max_steps: 12, motion_timeout: 3.0}

@@ -19,7 +19,7 @@ REGISTRY = REPO / "config" / "planner_domains.yaml"
 
 def test_the_shipped_registry_reads() -> None:
     domains = read_registry(REGISTRY)
-    assert set(domains) == {"sussman", "sussman-legacy", "blocks"}
+    assert set(domains) == {"sussman", "sussman-legacy", "blocks", "table"}
     sussman = domains["sussman"]
     assert sussman.default_problem == "sussman" and "c-aside" in sussman.problems
     assert sussman.semantics.endswith("domains/blocks/semantics.py")
