@@ -71,8 +71,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     parser.add_argument(
         "--samples",
         type=int,
-        default=2,
-        help="antialiasing samples per pixel, 0..8 (2; 4 is smoother and slower on the CPU)",
+        default=4,
+        help="antialiasing samples per pixel, 0..8 (4; 0 is faster, with jagged edges)",
     )
     parser.add_argument(
         "--whole",
