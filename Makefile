@@ -73,7 +73,7 @@ demo: setup
 	$(ENV) tmkit demo $(DEMO)
 
 bench: setup
-	$(ENV) python bench/run_all.py
+	$(ENV) python bench/run_all.py $(if $(QUICK),--quick)
 
 lock:
 	$(VENV)/bin/python scripts/lock.py requirements.lock
