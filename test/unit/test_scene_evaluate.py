@@ -167,3 +167,42 @@ def test_parents_may_be_defined_later_and_allowed_pairs_accumulate(tmp_path: Pat
 def test_redefining_a_unit_is_allowed(tmp_path: Path) -> None:
     graph = scene(tmp_path, "def cm 0.01; frame f { translation [2*cm, 0, 0]; }")
     assert graph["f"].T_parent_frame[0, 3] == pytest.approx(0.02)
+
+
+# Regressions found by fuzzing (test/fuzz/test_fuzz_scene.py).
+def test_long_operator_chains_evaluate_without_recursion(tmp_path: Path) -> None:
+    graph = scene(tmp_path, "def x 0" + " + 1" * 5000 + " - 1" * 4000 + ";\n"
+                  "frame a { translation [x, 0, 2" + " * 1" * 3000 + "]; }\n")  # fmt: skip
+    assert np.allclose(graph["a"].T_parent_frame[:3, 3], [1000.0, 0.0, 2.0])
+
+
+def test_a_class_chain_deeper_than_the_limit_is_a_located_error(tmp_path: Path) -> None:
+    from tmkit.scene.errors import SceneError
+
+    text = "class c0 { shape box; dimension [1, 1, 1]; }\n"
+    text += "".join(f"class c{i} {{ isa c{i - 1}; }}\n" for i in range(1, 500))
+    text += "frame a { geometry { isa c499; } }\n"
+    with pytest.raises(SceneError, match="classes nested more than") as info:
+        scene(tmp_path, text)
+    assert info.value.location is not None and info.value.location.file.endswith("scene.robray")
+
+
+def test_a_scene_file_that_is_not_utf8_names_line_and_column(tmp_path: Path) -> None:
+    from tmkit.scene.errors import SceneError
+
+    path = tmp_path / "bad.robray"
+    path.write_bytes(b"frame a {}\nframe b\xff {}\n")
+    with pytest.raises(SceneError, match="byte 0xff is not UTF-8") as info:
+        load_scene([path])
+    location = info.value.location
+    assert location is not None and (location.line, location.column) == (2, 8)
+
+
+def test_an_include_whose_name_is_too_long_for_the_system_is_not_found(tmp_path: Path) -> None:
+    from tmkit.scene.errors import SceneError
+
+    path = tmp_path / "s.robray"
+    path.write_text('include "' + "a" * 5000 + '.robray";\n')
+    with pytest.raises(SceneError, match="included file not found") as info:
+        load_scene([path])
+    assert info.value.location is not None and info.value.location.column == 9

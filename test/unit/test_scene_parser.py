@@ -130,3 +130,31 @@ def test_syntax_errors_name_the_place(text: str, message: str, where: tuple[int,
     assert error.value.location is not None
     assert (error.value.location.line, error.value.location.column) == where
     assert error.value.expected
+
+
+# Regressions found by fuzzing (test/fuzz/test_fuzz_scene.py): deep nesting raised a raw
+# RecursionError instead of a SceneError at the place where the nesting goes too deep.
+@pytest.mark.parametrize(
+    "text",
+    [
+        "def x " + "(" * 2000 + "1" + ")" * 2000 + ";",
+        "def x " + "[" * 2000 + "1" + "]" * 2000 + ";",
+        "def x " + "-" * 2000 + "1;",
+        "def x 1" + "^1" * 2000 + ";",
+        "".join(f"frame f{i} {{ " for i in range(2000)) + "}" * 2000,
+    ],
+)
+def test_nesting_deeper_than_the_limit_is_a_located_error(text: str) -> None:
+    from tmkit.scene.parser import MAX_NESTING
+
+    with pytest.raises(SceneError, match=f"nested more than {MAX_NESTING} levels") as info:
+        parse(source(text))
+    assert info.value.location is not None and info.value.location.line == 1
+
+
+def test_nesting_up_to_the_limit_parses() -> None:
+    from tmkit.scene.parser import MAX_NESTING
+
+    depth = MAX_NESTING - 1
+    parse(source("def x " + "(" * depth + "1" + ")" * depth + ";"))
+    parse(source("".join(f"frame f{i} {{ " for i in range(MAX_NESTING)) + "}" * MAX_NESTING))

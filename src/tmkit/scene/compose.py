@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from tmkit.errors import SourceLocation, one_of
+from tmkit.errors import SourceLocation, location_in_text, one_of
 from tmkit.scene.errors import SceneError
 from tmkit.scene.evaluate import SceneFileEvaluator
 from tmkit.scene.frame import Frame
@@ -128,15 +128,20 @@ class _Composer:
 
     def read_scene_file(self, path: Path, name: str) -> None:
         try:
-            text = path.read_text(encoding="utf-8")
-        except UnicodeDecodeError as error:
-            raise SceneError(
-                f"scene file {name} is not UTF-8 text (byte {error.start})",
-                expected="a UTF-8 text file",
-            ) from None
+            data = path.read_bytes()
         except OSError as error:
             raise SceneError(
                 f"cannot read scene file {name}: {error.strerror}", expected="a readable file"
+            ) from None
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as error:
+            good = len(data[: error.start].decode("utf-8"))
+            shown = data.decode("utf-8", errors="replace")
+            raise SceneError(
+                f"byte 0x{data[error.start]:02x} is not UTF-8 text",
+                location=location_in_text(name, shown, good),
+                expected="a UTF-8 text file",
             ) from None
         self.evaluator.evaluate_file(parse(SourceText(name, text)), path.parent)
 

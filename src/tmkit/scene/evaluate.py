@@ -32,6 +32,7 @@ from tmkit.scene.errors import SceneError
 from tmkit.scene.expressions import FIXED_CONSTANTS, Value, evaluate
 from tmkit.scene.frame import Frame, Joint, JointKind, Limits
 from tmkit.scene.geometry import Geometry
+from tmkit.scene.parser import MAX_NESTING
 from tmkit.scene.shapes import GeometryContext, build_geometry
 from tmkit.scene.syntax import (
     AllowCollision,
@@ -142,6 +143,13 @@ class SceneFileEvaluator:
                 f"class '{name}' includes itself: {' -> '.join((*chain, name))}",
                 location=where,
                 expected="classes without cycles",
+            )
+        if len(chain) >= MAX_NESTING:
+            raise SceneError(
+                f"classes nested more than {MAX_NESTING} levels deep through 'isa' "
+                f"({' -> '.join(chain[:3])} -> ... -> {name})",
+                location=where,
+                expected=f"at most {MAX_NESTING} levels of classes",
             )
         definition = self.classes.get(name)
         if definition is None:

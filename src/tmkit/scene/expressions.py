@@ -65,7 +65,17 @@ def evaluate(expr: Expr, defs: Mapping[str, Value]) -> Value:
         if expr.operator == "+":
             return operand
         return tuple(-v for v in operand) if isinstance(operand, tuple) else -operand
-    return _binary(expr, evaluate(expr.left, defs), evaluate(expr.right, defs))
+    # A chain such as 1 + 2 + 3 + ... nests to the left as long as it is: walk down its
+    # left side in a loop (not by recursion), then apply the operators from the inside.
+    chain: list[Binary] = []
+    inner: Expr = expr
+    while isinstance(inner, Binary):
+        chain.append(inner)
+        inner = inner.left
+    value = evaluate(inner, defs)
+    for binary in reversed(chain):
+        value = _binary(binary, value, evaluate(binary.right, defs))
+    return value
 
 
 def _binary(expr: Binary, left: Value, right: Value) -> Value:

@@ -84,7 +84,7 @@ def resolve(
             )
         tried = [d / package / inner for d in search_path.dirs]
         for candidate in tried:
-            if candidate.is_file():
+            if _is_file(candidate):
                 return candidate
         looked = ", ".join(str(d) for d in search_path.dirs) or "no directories"
         raise SceneError(
@@ -99,10 +99,19 @@ def resolve(
         path = Path(reference)
         if not path.is_absolute():
             path = relative_to / path
-    if path.is_file():
+    if _is_file(path):
         return path
     raise SceneError(
         f"{what} not found: '{reference}' (looked for {path})",
         location=location,
         expected=f"an existing {what}",
     )
+
+
+def _is_file(path: Path) -> bool:
+    """Whether ``path`` is a file; a name the system cannot look up at all (too long,
+    or with a NUL) is no file rather than an ``OSError``."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False

@@ -16,6 +16,8 @@ Grammar (``;`` ends every attribute and simple statement)::
     primary    := NUMBER | NAME | STRING | '(' expr ')' | '[' expr (',' expr)* ']'
 
 Syntax errors are :class:`~tmkit.scene.errors.SceneError` at the offending token.
+Nesting (parentheses, vectors, unary operators and powers, frames inside frames) is
+limited to :data:`MAX_NESTING` levels, so a hostile file cannot exhaust the stack.
 """
 
 from __future__ import annotations
@@ -45,6 +47,8 @@ from tmkit.scene.syntax import (
 )
 
 STATEMENT_KEYWORDS = ("allow_collision", "class", "def", "frame", "include")
+#: The deepest nesting of expressions and of frames a scene file may use.
+MAX_NESTING = 64
 
 
 def parse(source: SourceText) -> SceneFile:
@@ -57,6 +61,7 @@ class _Parser:
         self.source = source
         self.tokens = tokenize(source)
         self.position = 0
+        self.depth = 0  # how many nested constructs enclose the current token
 
     # ------------------------------------------------------------ token helpers
     def peek(self) -> Token:
@@ -88,6 +93,16 @@ class _Parser:
             return self.advance()
         raise self.fail(token, f"expected '{text}' {context}", f"'{text}'")
 
+    def enter(self, what: str) -> None:
+        """One level deeper; :class:`SceneError` past :data:`MAX_NESTING` levels."""
+        self.depth += 1
+        if self.depth > MAX_NESTING:
+            raise self.fail(
+                self.peek(),
+                f"{what} nested more than {MAX_NESTING} levels deep",
+                f"at most {MAX_NESTING} levels (use defs for intermediate values)",
+            )
+
     def expect_name(self, context: str) -> Token:
         token = self.peek()
         if token.kind is TokenKind.NAME:
@@ -117,6 +132,7 @@ class _Parser:
         raise self.fail(token, "expected a statement", "one of: " + ", ".join(STATEMENT_KEYWORDS))
 
     def frame(self) -> FrameBlock:
+        self.enter("frames")
         start = self.advance()
         name = self.expect_name("a frame name after 'frame'")
         self.expect_punct("{", f"to open frame '{name.text}'")
@@ -132,6 +148,7 @@ class _Parser:
             else:
                 items.append(self.attribute(f"frame '{name.text}'"))
         end = self.advance()
+        self.depth -= 1
         return FrameBlock(
             name.text, self.span(name), tuple(items), self.span(start).to(self.span(end))
         )
@@ -221,12 +238,16 @@ class _Parser:
         return left
 
     def unary(self) -> Expr:
+        self.enter("an expression")
         token = self.peek()
         if token.kind is TokenKind.OPERATOR and token.text in "+-":
             self.advance()
             operand = self.unary()
-            return Unary(token.text, operand, self.span(token).to(operand.span))
-        return self.power()
+            result: Expr = Unary(token.text, operand, self.span(token).to(operand.span))
+        else:
+            result = self.power()
+        self.depth -= 1
+        return result
 
     def power(self) -> Expr:
         base = self.primary()
