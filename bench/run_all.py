@@ -24,12 +24,59 @@ from pathlib import Path
 BENCH = Path(__file__).resolve().parent
 ROOT = BENCH.parent
 #: Arguments that make a benchmark quick (used with --quick); the full run is the default.
+#: Benchmarks not listed take ``--quick`` when their source mentions it.
 QUICK_ARGS: dict[str, list[str]] = {
     "bench_recorder": ["--seconds", "10"],
-    "bench_scene": ["--quick"],
-    "bench_task": ["--quick"],
-    "bench_motion": ["--quick"],
 }
+
+
+def quick_args(script: Path) -> list[str]:
+    if script.stem in QUICK_ARGS:
+        return QUICK_ARGS[script.stem]
+    return ["--quick"] if "--quick" in script.read_text(encoding="utf-8") else []
+
+
+def table_rows(text: str) -> list[dict[str, str]]:
+    """The rows of every Markdown table in ``text`` whose header names a goal, as
+    {column (lower case): cell}."""
+    rows: list[dict[str, str]] = []
+    header: list[str] | None = None
+    for raw in text.splitlines():
+        line = raw.strip()
+        if not line.startswith("|"):
+            header = None
+            continue
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if header is None:
+            header = [c.lower() for c in cells]
+        elif all(set(c) <= set("-: ") for c in cells):
+            continue
+        elif "goal" in header and len(cells) == len(header):
+            rows.append(dict(zip(header, cells, strict=True)))
+    return rows
+
+
+def goals_table(results: list[tuple[str, str]]) -> list[str]:
+    """One table of every figure that has a goal: benchmark, figure, goal, measured,
+    and the ratio or status column where the benchmark gives one."""
+    lines = [
+        "## Goals at a glance",
+        "",
+        "| benchmark | figure | goal | measured | ratio / status |",
+        "|---|---|---|---|---|",
+    ]
+    for stem, text in results:
+        for row in table_rows(text):
+            goal = row.get("goal", "")
+            if goal in ("", "—", "-"):
+                continue
+            figure = row.get("figure") or next(iter(row.values()))
+            measured = row.get("measured") or row.get("value") or ""
+            extra = next(
+                (v for k, v in row.items() if k.startswith(("ratio", "met", "status"))), ""
+            )
+            lines.append(f"| {stem} | {figure} | {goal} | {measured} | {extra} |")
+    return [*lines, ""]
 
 
 def machine() -> str:
@@ -66,10 +113,11 @@ def main() -> int:
     if args.only:
         scripts = [s for s in scripts if s.stem in args.only]
     sections: list[str] = []
+    results: list[tuple[str, str]] = []
     failures: list[str] = []
     total = time.monotonic()
     for script in scripts:
-        extra = QUICK_ARGS.get(script.stem, []) if args.quick else []
+        extra = quick_args(script) if args.quick else []
         argv = [sys.executable, str(script), *extra]
         print(f"[bench] {script.stem}: {' '.join(argv[1:])}", flush=True)
         started = time.monotonic()
@@ -78,6 +126,7 @@ def main() -> int:
         status = "ok" if result.returncode == 0 else f"FAILED (exit {result.returncode})"
         print(f"[bench] {script.stem}: {status} in {seconds:.0f} s", flush=True)
         body = result.stdout.strip() or "(no output)"
+        results.append((script.stem, body))
         if result.returncode != 0:
             failures.append(script.stem)
             body += "\n\n```\n" + result.stderr.strip()[-4000:] + "\n```"
@@ -95,7 +144,8 @@ def main() -> int:
     ]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.out.with_suffix(".tmp")
-    tmp.write_text("\n".join(header) + "\n" + "\n".join(sections))
+    summary = "\n".join(goals_table(results))
+    tmp.write_text("\n".join(header) + "\n" + summary + "\n" + "\n".join(sections))
     tmp.replace(args.out)
     print(f"[bench] report: {args.out}")
     return 1 if failures else 0
