@@ -10,12 +10,22 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterator
+import signal
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from support.bag_runs import (
+    NODE_TOPICS,
+    log_of,
+    messages_by_topic,
+    start_player,
+    start_recorder,
+    wait_for_exit,
+    wait_for_log,
+)
 from support.e2e_graph import (
     DOMAINS,
     SUSSMAN_START,
@@ -31,6 +41,7 @@ from support.e2e_graph import (
     running_graph,
     tilt,
 )
+from support.ros import NodeProcess, exclusive_domain, ros_env
 
 from tmkit.bag import open_recording
 
@@ -45,48 +56,70 @@ UNHELD_TOLERANCE_M = 0.01
 TILT_TOLERANCE = math.radians(5.0)
 
 
+@dataclass(frozen=True)
+class Executed:
+    """A problem planned and executed in the graph: the run, the true object poses at
+    its end, the recording, the node logs and the start scene."""
+
+    run: ExecutionRun
+    final: dict[str, np.ndarray]
+    recording: Path
+    logs: Path
+    start: Path
+
+
+def execute_problem(out: Path, cache: Path, start: Path, **plan_fields: Any) -> Executed:
+    """The graph on ``start`` (a ROS domain of its own), a plan for ``plan_fields``
+    executed in it."""
+    import rclpy
+    from rclpy.context import Context
+    from tf2_msgs.msg import TFMessage
+
+    recording, logs = out / "recording.mcap", out / "logs"
+    parameters = lockstep_parameters(recording, [start], cache)
+    with exclusive_domain() as domain, pytest.MonkeyPatch.context() as patch:
+        env = ros_env(domain)
+        for key, value in env.items():
+            patch.setenv(key, value)  # the launcher's probe joins the environment's domain
+        context = Context()
+        rclpy.init(context=context, domain_id=domain)
+        probe = GraphProbe(context)
+        try:
+            with running_graph(env, logs, parameters) as session:
+                poses = probe.subscribe(TFMessage, "/sim/object_poses")
+                run = plan_and_execute(probe, context, **plan_fields)
+                session.check()
+                final = latest_poses(poses[-5:])
+        finally:
+            probe.close()
+            context.try_shutdown()
+    assert run.plan.error_code == 0, run.plan.error_message
+    assert run.execution is not None
+    return Executed(run, final, recording, logs, start)
+
+
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp_path_factory.mktemp("sim-cache")
 
 
-@pytest.fixture
-def probe(rclpy_context: Any) -> Iterator[GraphProbe]:
-    probe = GraphProbe(rclpy_context)
-    yield probe
-    probe.close()
+@pytest.fixture(scope="module")
+def sussman(tmp_path_factory: pytest.TempPathFactory, cache: Path) -> Executed:
+    """The Sussman anomaly planned and executed once for the tests of this module."""
+    return execute_problem(
+        tmp_path_factory.mktemp("sussman"), cache, SUSSMAN_START, domain="sussman"
+    )
 
 
-def run_problem(
-    node_env: dict[str, str],
-    tmp_path: Path,
-    cache: Path,
-    context: Any,
-    probe: GraphProbe,
-    start_scene: Path,
-    **plan_fields: Any,
-) -> tuple[ExecutionRun, dict[str, np.ndarray], Path, Path]:
-    """The graph on ``start_scene``, a plan for ``plan_fields`` executed in it: the
-    run, the true object poses at the end, the recording and the log directory."""
-    from tf2_msgs.msg import TFMessage
-
-    recording, logs = tmp_path / "recording.mcap", tmp_path / "logs"
-    parameters = lockstep_parameters(recording, [start_scene], cache)
-    with running_graph(node_env, logs, parameters) as session:
-        poses = probe.subscribe(TFMessage, "/sim/object_poses")
-        run = plan_and_execute(probe, context, **plan_fields)
-        session.check()
-        final = latest_poses(poses[-5:])
-    assert run.plan.error_code == 0, run.plan.error_message
-    assert run.execution is not None
-    return run, final, recording, logs
-
-
-def check_run(
-    run: ExecutionRun, final: dict[str, np.ndarray], recording: Path, logs: Path, start: Path
-) -> None:
+def check_run(executed: Executed) -> None:
     from tmkit_interfaces.action import Execute
 
+    run, final, recording, logs = (
+        executed.run,
+        executed.final,
+        executed.recording,
+        executed.logs,
+    )
     steps = run.plan.plan.steps
     result = run.execution
     where = f"\n{node_logs(logs)}"
@@ -95,7 +128,7 @@ def check_run(
     assert run.feedback and run.feedback[-1].feedback.step_count == len(steps)
 
     # 1. Every object within 1 cm of where the plan leaves it, resting on a face.
-    planned = plan_final_positions(run.plan.plan_text, [start])
+    planned = plan_final_positions(run.plan.plan_text, [executed.start])
     assert set(final) == set(planned)
     for name, position in planned.items():
         error = float(np.linalg.norm(final[name][:3] - position))
@@ -148,30 +181,92 @@ def check_run(
         assert moved <= UNHELD_TOLERANCE_M, f"{name} moved {moved * 1000:.1f} mm unheld"
 
 
-def test_the_sussman_anomaly_is_planned_executed_and_recorded(
-    node_env: dict[str, str],
-    tmp_path: Path,
-    cache: Path,
-    rclpy_context: Any,
-    probe: GraphProbe,
-) -> None:
-    run, final, recording, logs = run_problem(
-        node_env, tmp_path, cache, rclpy_context, probe, SUSSMAN_START, domain="sussman"
-    )
-    actions = [s.action for s in run.plan.plan.steps]
+def test_the_sussman_anomaly_is_planned_executed_and_recorded(sussman: Executed) -> None:
+    actions = [s.action for s in sussman.run.plan.plan.steps]
     assert actions[0] == "UNSTACK block_c block_a" and actions[-1] == "STACK block_a block_b"
-    check_run(run, final, recording, logs, SUSSMAN_START)
+    check_run(sussman)
 
 
+@pytest.mark.slow  # about 2.5 min here (the Sussman run: under 2)
 def test_a_blocksworld_problem_is_planned_executed_and_recorded(
-    node_env: dict[str, str],
-    tmp_path: Path,
-    cache: Path,
-    rclpy_context: Any,
-    probe: GraphProbe,
+    tmp_path: Path, cache: Path
 ) -> None:
     start = DOMAINS / "blocks" / "blocks-3-start.robray"
-    run, final, recording, logs = run_problem(
-        node_env, tmp_path, cache, rclpy_context, probe, start, domain="blocks", problem="blocks-3"
+    check_run(execute_problem(tmp_path, cache, start, domain="blocks", problem="blocks-3"))
+
+
+@pytest.mark.parametrize(
+    "window_s",
+    [
+        pytest.param(12.0, id="last-12-s"),
+        pytest.param(None, id="whole", marks=pytest.mark.slow),  # 1-2 min more
+    ],
+)
+def test_the_recording_replays_into_an_equal_recording(
+    sussman: Executed,
+    node_env: dict[str, str],
+    processes: list[NodeProcess],
+    tmp_path: Path,
+    window_s: float | None,
+) -> None:
+    """The run's recording played by the player node (its own /clock off: the recorded
+    one is played) into a second recorder on an empty domain: the same topics and
+    types, every message with the same bytes in the same order, with its timing. In CI
+    the last ``window_s`` of the run (the last stack and release, the latched state
+    before it); with --run-slow the whole run at twice the speed."""
+    opened = open_recording(sussman.recording)
+    duration_s = (opened.end_ns - opened.start_ns) / 1e9
+    offset_s = 0.0 if window_s is None else round(max(0.0, duration_s - window_s), 3)
+    rate = 1.0 if window_s is not None else 2.0
+    again = tmp_path / "again.mcap"
+    recorder = start_recorder(
+        node_env, tmp_path, again, name="recorder_again", exclude=list(NODE_TOPICS)
     )
-    check_run(run, final, recording, logs, start)
+    processes.append(recorder)
+    wait_for_log(recorder, r"recording to ", 30)
+    player = start_player(
+        node_env,
+        tmp_path,
+        sussman.recording,
+        rate=rate,
+        start_offset=offset_s,
+        publish_clock=False,
+        wait_for_subscribers=True,
+        exclude=list(NODE_TOPICS),
+    )
+    processes.append(player)
+    assert wait_for_exit(player, (duration_s - offset_s) / rate + 120.0) == 0, log_of(player)
+    assert recorder.stop(signal.SIGINT, timeout=30) == 0
+
+    original = messages_by_topic(sussman.recording)
+    replayed = messages_by_topic(again)
+    latched = {
+        c.topic
+        for c in opened.channels.values()
+        if any(q.latched for q in c.offered_qos(opened.path))
+    }
+    first_ns = opened.start_ns + round(offset_s * 1e9)
+    expected = {
+        topic
+        for topic, messages in original.items()
+        if topic not in NODE_TOPICS and (topic in latched or messages[-1].log_time_ns >= first_ns)
+    }
+    assert set(replayed) == expected
+    played = 0
+    for topic in sorted(expected):
+        before = [m.data for m in original[topic]]
+        after = [m.data for m in original[topic] if m.log_time_ns >= first_ns]
+        got = [m.data for m in replayed[topic]]
+        assert replayed[topic][0].channel.type_name == original[topic][0].channel.type_name
+        if topic in latched:  # the state before the offset first, then what came after
+            assert len(got) >= max(1, len(after)) and got == before[-len(got) :], topic
+        else:
+            assert got == after, f"{topic}: {len(got)} replayed of {len(after)}"
+        played += len(after)
+    assert played > 1000 and len(replayed["/joint_states"]) > 500
+    # the last release is in the window, and the timing is the recording's over the rate
+    assert replayed["/scene/reparent"]
+    span = (original["/joint_states"][-1].log_time_ns - first_ns) / 1e9 / rate
+    states = replayed["/joint_states"]
+    span_again = (states[-1].log_time_ns - states[0].log_time_ns) / 1e9
+    assert abs(span_again - span) < 0.1 * span + 0.5

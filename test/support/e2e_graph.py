@@ -99,9 +99,24 @@ class GraphProbe(ControlProbe):
 
         from tmkit_interfaces.action import Plan
 
+        from tmkit_interfaces.msg import SimulationStatus
+
         super().__init__(context)
         self.planner = ActionClient(self.node, Plan, "/planner/plan")
         self.plan_feedback: list[Any] = []
+        self.sim_status = self.subscribe(SimulationStatus, "/sim/status")
+
+    def sim_steps(self, timeout: float = 20.0) -> int:
+        """The simulation's own count of steps since its start, once it has stopped
+        (two status reports after this call that give the same count)."""
+        seen = len(self.sim_status)
+
+        def settled() -> bool:
+            fresh = self.sim_status[seen:]
+            return len(fresh) >= 2 and fresh[-1].steps == fresh[-2].steps
+
+        self.spin_until(settled, timeout, "the simulation to stop stepping")
+        return int(self.sim_status[-1].steps)
 
     def plan(self, timeout: float = 300.0, **fields: Any) -> Any:
         """The planner's result for a goal with ``fields``."""
@@ -121,7 +136,8 @@ class GraphProbe(ControlProbe):
 class ExecutionRun:
     """What one plan-and-execute run gave: the plan's result, the execution's result
     (None when planning failed) and feedback, the wall time the execution took, the
-    simulated steps it took, and every step the simulation took in the run."""
+    simulated steps it took, and every step the simulation took in the run (its own
+    count)."""
 
     plan: Any
     execution: Any
@@ -149,7 +165,7 @@ def plan_and_execute(
         stepper.pause()
         planned = probe.plan(**plan_fields)
         if planned.error_code != 0:
-            return ExecutionRun(planned, None, [], 0.0, 0, stepper.steps)
+            return ExecutionRun(planned, None, [], 0.0, 0, probe.sim_steps())
         stepper.pause(False)
         feedback: list[Any] = []
         steps_before, started = stepper.steps, time.monotonic()
@@ -165,7 +181,7 @@ def plan_and_execute(
             raise RuntimeError(f"a /sim/step call failed: {stepper.failure}")
     finally:
         stepper.close()
-    return ExecutionRun(planned, result, feedback, wall, steps, stepper.steps)
+    return ExecutionRun(planned, result, feedback, wall, steps, probe.sim_steps())
 
 
 # ---------------------------------------------------------------------------- checks
