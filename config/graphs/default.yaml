@@ -17,9 +17,10 @@ nodes:
       node: true
       timeout: 30.0
     # A killed recorder leaves its file readable up to its last chunk; the restarted
-    # one continues in a new file (run_1.mcap, ...).
+    # one continues in a new file (run_1.mcap, ...). Not required: a recorder that
+    # cannot write (a full disk) ends with its error, and the robot is not stopped.
     restart: {policy: on-failure, max_restarts: 3, backoff: 1.0, backoff_max: 10.0}
-    required: true
+    required: false
 
   # The scene: loads the scene files, publishes /robot_description, /tf_static, /tf,
   # the scene graph and its markers, and serves reparents (grasps and releases).

@@ -129,11 +129,17 @@ def trajectory(points: list[tuple[float, list[float]]]) -> Any:
     return goal
 
 
-def go_neutral(client: GraphClient) -> None:
-    watched = client.watched(client.follow, neutral_goal(), "/control/follow_joint_trajectory")
-    outcome = watched.wait(120.0)
-    assert outcome.ok, outcome.lost
-    assert outcome.result.error_code == 0, outcome.result.error_string
+def go_neutral(client: GraphClient, attempts: int = 3) -> None:
+    """Both arms to the neutral pose; tried again from where a motion stopped (on this
+    shared machine the simulation's joint states may stall for over a second)."""
+    for attempt in range(attempts):
+        watched = client.watched(client.follow, neutral_goal(), "/control/follow_joint_trajectory")
+        outcome = watched.wait(120.0)
+        assert outcome.ok, outcome.lost
+        if outcome.result.error_code == 0:
+            return
+        assert attempt + 1 < attempts, outcome.result.error_string
+        client.spin_for(1.0)
 
 
 # ---------------------------------------------------------------------------- bad files
@@ -309,7 +315,7 @@ def test_a_killed_scene_node_restarts_with_its_revision_and_reparents(
     after = client.call(client.get_scene, GetScene.Request(), timeout=30.0).scene
     assert after.revision == revision
     parents = {f.name: f.parent for f in after.frames}
-    assert parents["block_f"] == "world"
+    assert parents["block_f"] in ("", "world")  # the root is written as ""
     assert f"restored scene revision {revision}" in graph.log("scene")
     # a client that knew the revision goes on where it was: reparent and reset
     again = client.call(
@@ -404,6 +410,7 @@ def test_a_simulation_killed_mid_motion_pauses_fails_and_holds(
     ups = graph.ups("sim")
     seen = len(states)
     _, killed = graph.kill("sim")
+    killed_wall = time.time()
     outcome = watched.wait(30.0)
     failed = time.monotonic() - killed
     assert outcome.ok, outcome.lost  # the controller lives: a real result
@@ -415,6 +422,9 @@ def test_a_simulation_killed_mid_motion_pauses_fails_and_holds(
     faulted = [s for s in states[seen:] if s.fault]
     assert faulted and "the motion pauses" in faulted[0].fault
     assert faulted[-1].holding
+    paused = faulted[0].header.stamp.sec + faulted[0].header.stamp.nanosec * 1e-9 - killed_wall
+    assert paused < 0.5
+    figure("simulation killed -> controller pauses (first faulted state, 50 Hz)", paused)
     figure("simulation killed -> motion failed (lost_timeout 1 s)", failed)
     # the commands stop changing: the controller decelerated and holds
     client.spin_for(0.5)
