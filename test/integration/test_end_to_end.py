@@ -2,7 +2,7 @@
 1 kHz controller on the simulation's time, planner), started by the launcher's own
 session. A plan from /planner/plan (a real action client) is executed through
 /control/execute; then every object's true pose (/sim/object_poses) is within 1 cm of
-where the plan leaves it, upright, no object moved while no hand held it, every grasp
+where the plan leaves it, upright, no object moved while it waited, every grasp
 and release happened as planned, and the MCAP recording holds the whole run (every
 simulated joint state, the grasps and releases, /tf, the actions' topics)."""
 
@@ -31,7 +31,7 @@ from support.e2e_graph import (
     SUSSMAN_START,
     ExecutionRun,
     GraphProbe,
-    largest_unheld_motion,
+    idle_displacements,
     latest_poses,
     lockstep_parameters,
     node_logs,
@@ -50,8 +50,8 @@ pytestmark = pytest.mark.integration
 HANDS = ("end_effector_grasp", "left_end_effector_grasp")
 #: Largest distance of an object from where the plan leaves it, m (issue 6).
 GOAL_TOLERANCE_M = 0.01
-#: Largest motion of an object no hand holds (a knock, a slip after a release), m.
-UNHELD_TOLERANCE_M = 0.01
+#: Largest motion of an object while it waits for its turn (a knock, a slip), m.
+IDLE_TOLERANCE_M = 0.005
 #: Largest tilt of a block from resting on a face, rad.
 TILT_TOLERANCE = math.radians(5.0)
 
@@ -173,12 +173,12 @@ def check_run(executed: Executed) -> None:
     assert run.total_steps <= counts["/joint_states"] <= run.total_steps + 1
     assert counts["/clock"] >= run.total_steps
 
-    # 4. Nothing was knocked, dropped or slid while no hand held it (from the recording).
+    # 4. Nothing was knocked, dropped or dragged along while it waited (the recording).
     tracks, events = object_tracks(recording)
     assert [(e.frame, e.new_parent) for _, e in events] == reparents
-    for name in planned:
-        moved = largest_unheld_motion(tracks[name], events, name, HANDS)
-        assert moved <= UNHELD_TOLERANCE_M, f"{name} moved {moved * 1000:.1f} mm unheld"
+    moved = idle_displacements(tracks, events, HANDS)
+    assert set(moved) == set(planned)
+    assert max(moved.values()) <= IDLE_TOLERANCE_M, f"moved while waiting (m): {moved}"
 
 
 def test_the_sussman_anomaly_is_planned_executed_and_recorded(sussman: Executed) -> None:

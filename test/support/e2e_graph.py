@@ -98,7 +98,6 @@ class GraphProbe(ControlProbe):
         from rclpy.action import ActionClient
 
         from tmkit_interfaces.action import Plan
-
         from tmkit_interfaces.msg import SimulationStatus
 
         super().__init__(context)
@@ -238,12 +237,13 @@ def tilt(quaternion: np.ndarray) -> float:
 @dataclass(frozen=True)
 class PoseSample:
     time_s: float  # recorder log time, s from the recording's start
+    stamp_s: float  # simulated time of the pose, s
     position: np.ndarray  # world, m
 
 
 def object_tracks(recording: Path) -> tuple[dict[str, list[PoseSample]], list[tuple[float, Any]]]:
     """From a recording: every object's true position over time (/sim/object_poses),
-    and the scene's reparent events with their times (s from the recording's start)."""
+    and the scene's reparent events with their log times (s from the recording's start)."""
     from rclpy.serialization import deserialize_message
     from tf2_msgs.msg import TFMessage
 
@@ -260,41 +260,50 @@ def object_tracks(recording: Path) -> tuple[dict[str, list[PoseSample]], list[tu
             events.append((t, deserialize_message(message.data, ReparentEvent)))
             continue
         for transform in deserialize_message(message.data, TFMessage).transforms:
-            sample = PoseSample(t, pose_of(transform)[:3])
+            stamp = transform.header.stamp.sec + transform.header.stamp.nanosec * 1e-9
+            sample = PoseSample(t, stamp, pose_of(transform)[:3])
             tracks.setdefault(transform.child_frame_id, []).append(sample)
     return tracks, events
 
 
-def largest_unheld_motion(
-    track: Sequence[PoseSample],
+def idle_displacements(
+    tracks: Mapping[str, Sequence[PoseSample]],
     events: Sequence[tuple[float, Any]],
-    frame: str,
     hands: Sequence[str],
     settle_s: float = 0.5,
-) -> float:
-    """How far ``frame`` moved while no hand held it, m: over each stretch between a
-    release (or the start) and the next grasp (or the end), the largest distance from
-    where it rested at the stretch's end, skipping ``settle_s`` after a release (the
-    object drops the last millimetres) and before a grasp (the fingers close on it).
-    A knocked or dropped object shows here."""
-    held_since: float | None = None
-    stretches: list[tuple[float, float]] = []
-    free_since = -np.inf
-    for t, event in events:
-        if event.frame != frame:
+) -> dict[str, float]:
+    """How far each object moved while it waited, m: its largest distance from where it
+    last came to rest (``settle_s`` of simulated time after the start or after its
+    release), seen at every grasp and release of another object and at the end of the
+    run. An object knocked, dropped or dragged along shows here; the contact of its
+    own grasp (the fingers closing on it) does not."""
+    names = list(tracks)
+    held: set[str] = set()
+    settling_from = {name: tracks[name][0].stamp_s for name in names}
+    rest: dict[str, np.ndarray | None] = dict.fromkeys(names)
+    worst = dict.fromkeys(names, 0.0)
+
+    def before(name: str, t: float) -> list[PoseSample]:
+        return [s for s in tracks[name] if s.time_s <= t]
+
+    for t, event in [*events, (np.inf, None)]:
+        for name in names:
+            if name in held or (event is not None and event.frame == name):
+                continue
+            seen = before(name, t)
+            if rest[name] is None:
+                settled = [s for s in seen if s.stamp_s >= settling_from[name] + settle_s]
+                if not settled:
+                    continue  # not at rest yet: nothing to compare with
+                rest[name] = settled[0].position
+            worst[name] = max(worst[name], float(np.linalg.norm(seen[-1].position - rest[name])))
+        if event is None or event.frame not in tracks:
             continue
-        if event.new_parent in hands and held_since is None:
-            stretches.append((free_since, t - settle_s))
-            held_since = t
-        elif event.new_parent not in hands and held_since is not None:
-            free_since, held_since = t + settle_s, None
-    if held_since is None:
-        stretches.append((free_since, np.inf))
-    worst = 0.0
-    for begin, end in stretches:
-        inside = [s.position for s in track if begin <= s.time_s <= end]
-        if len(inside) < 2:
-            continue
-        rest = inside[-1]
-        worst = max(worst, *(float(np.linalg.norm(p - rest)) for p in inside))
+        if event.new_parent in hands:
+            held.add(event.frame)
+        else:
+            held.discard(event.frame)
+            now = before(event.frame, t)
+            settling_from[event.frame] = now[-1].stamp_s if now else -np.inf
+            rest[event.frame] = None
     return worst
