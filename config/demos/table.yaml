@@ -7,5 +7,12 @@ graph: ../graphs/default.yaml
 parameters:
   recorder: {output: "{out}/recording.mcap"}
   scene: {scene_files: [config/domains/table/table-start.robray]}
+  # The controller on simulated time, driven by the simulation's joint states: on a
+  # loaded machine the paced simulation stalls or falls behind the wall clock (seen
+  # here: 50-160 ms without a state at a load of 15-20 on two cores), and a controller on
+  # the wall clock runs its reference ahead of the simulated robot by more than the path
+  # tolerance. (test/integration/test_control_node.py runs its rigs so for that reason.)
+  control: {use_sim_time: true}
+  sim: {real_time_factor: 0.5}
 stages: [scene, plan, execute]
 plan: {domain: table, problem: table, timeout: 300}

@@ -17,17 +17,18 @@ each item of the goal scene stands.
 Refinement (grasps from above, the hand's z axis down; the fingers close along the
 hand's y axis):
 - PICK: the hand opens if it is not open, a free motion to APPROACH above a grasp, a
-  straight descent (the fingers may touch the item's parts from now on), the grasp (the
-  item is reparented under the arm's grasp frame; the controller closes the fingers),
-  a straight lift. Grasps: each part of type `grip` at most MAX_GRIP across where the
-  fingers close (a glass: anywhere around it, GRIP_DEPTH below its rim; a bowl's wall:
-  pinched across its thickness, GRIP_DEPTH below the rim), nearest the shoulder and
-  the hand's current yaw first, ATTEMPTS of them.
+  straight descent (the open fingers clear of the item: the check sees a finger that
+  would land on a bowl's bottom), the grasp (the item is reparented under the arm's
+  grasp frame; the controller closes the fingers, which may touch the item's parts from
+  now on until the release), a straight lift. Grasps: each part of type `grip` at most
+  MAX_GRIP across where the fingers close (a square glass: across two faces, GRIP_DEPTH
+  below its rim; a bowl's wall: pinched across its thickness, GRIP_DEPTH below the rim),
+  nearest the shoulder and the hand's current yaw first, ATTEMPTS of them.
 - PLACE: a free motion to APPROACH above the place, a straight descent, the release (the
   item is reparented under the spot, CLEARANCE above it), a straight retreat, and the
   fingers' contacts with the item end. An item keeps its grasp; it may turn about the
-  vertical by its symmetry (a round glass by eighth turns, a square bowl by quarter
-  turns), the turns nearest the hand's current yaw first.
+  vertical by its symmetry (a round item by eighth turns, a square glass or bowl by
+  quarter turns), the turns nearest the hand's current yaw first.
 
 The collision constraint forbids a failed operator wherever the other items it collided
 with stand now; when it hit no other item it forbids the operator in every state, for
@@ -66,7 +67,7 @@ APPROACH = 0.08  # m: straight approach, lift and retreat
 CLEARANCE = 0.002  # m: an item is released this far above its spot
 REACH = 0.85  # m: horizontal reach of a hand from its shoulder, grasping from above
 MAX_GRIP = 0.044  # m: widest part the fingers close on (they open to 4.8 cm)
-GRIP_DEPTH = 0.03  # m: the fingertips' centre below the top of the part they grip
+GRIP_DEPTH = 0.025  # m: the fingertips' centre below the top of the part they grip
 ATTEMPTS = 3  # grasps or placements tried per operator
 YAW_COST = 0.05  # m per rad: how a turn of the hand weighs against the reach to a grasp
 ROBOT_BASE = "base"
@@ -197,7 +198,8 @@ def grips(where, item):
     """The top-down grasps of ``item`` (in a scene or at the end of a fragment) as
     (point, yaws): a point (world, m) GRIP_DEPTH below the top of each part of type
     `grip` that the fingers close around, and the hand yaws (rad) that close them across
-    it (a round part: every eighth turn)."""
+    it (a round part: every eighth turn; a box: across each of its horizontal axes at
+    most MAX_GRIP long)."""
     scene = where.final_scene if isinstance(where, Fragment) else where
     found = []
     for name in parts(scene, item):
@@ -211,10 +213,13 @@ def grips(where, item):
             if isinstance(g.shape, Cylinder):
                 if 2.0 * half_x <= MAX_GRIP:
                     found.append((point, [yaw + k * math.pi / 4.0 for k in range(8)]))
-            elif 2.0 * min(half_x, half_y) <= MAX_GRIP:
-                # the hand's y axis (closing) across the thin axis of the box
-                across = yaw if half_x <= half_y else yaw + math.pi / 2.0
-                found.append((point, [across + math.pi / 2.0, across - math.pi / 2.0]))
+            else:  # a box: the hand's y axis (closing) across each axis narrow enough
+                yaws = []
+                for half, across in ((half_x, yaw), (half_y, yaw + math.pi / 2.0)):
+                    if 2.0 * half <= MAX_GRIP:
+                        yaws += [across + math.pi / 2.0, across - math.pi / 2.0]
+                if yaws:
+                    found.append((point, yaws))
     return found
 
 
@@ -311,6 +316,14 @@ def grasp_poses(where, hand, item):
     return [T for _, T in scored]
 
 
+def touching(where, hand, item):
+    """``where``, from which the fingers may touch every part of ``item`` (the contacts of
+    a grasp: the controller closes the fingers on it)."""
+    for part in parts(where.final_scene, item):
+        where = allow_touch(where, part, hand.arm)
+    return where
+
+
 def pick(start, arm, item):
     hand = HANDS[arm]
     start = open_hand(start, hand)
@@ -318,9 +331,7 @@ def pick(start, arm, item):
     for T_grasp in grasp_poses(start, hand, item)[:ATTEMPTS]:
         try:
             above = motion_to_pose(start, hand.arm, raised(T_grasp, APPROACH))
-            for part in parts(start.final_scene, item):
-                above = allow_touch(above, part, hand.arm)
-            down = cartesian(above, hand.arm, T_grasp)
+            down = touching(cartesian(above, hand.arm, T_grasp), hand, item)
             held = reparent(down, item, hand.arm.tip)
             return translate(held, hand.arm, (0.0, 0.0, APPROACH))
         except RefinementError as failure:
@@ -342,6 +353,7 @@ def place_poses(where, hand, item, spot):
 
 def place(start, arm, item, spot):
     hand = HANDS[arm]
+    start = touching(start, hand, item)  # already, unless the plan starts with it held
     failures = []
     for T_hand in place_poses(start, hand, item, spot)[:ATTEMPTS]:
         try:
