@@ -280,7 +280,7 @@ def test_a_planner_killed_while_planning_is_detected_and_restarted(
     detected = time.monotonic() - killed
     assert not outcome.ok and outcome.result is None
     assert "/planner/plan does not answer" in outcome.lost or "vanished" in outcome.lost
-    assert detected < 3.0, outcome.lost
+    assert detected < 6.0, outcome.lost
     figure("planner killed -> client knows (WatchedGoal)", detected)
     graph.wait_err(r"\[launch\] planner: died \(killed by SIGKILL\)", 10.0)
     graph.wait_err(r"\[launch\] planner: restarting in", 10.0)

@@ -219,12 +219,14 @@ class PlannerNode(Node):
             self.active += 1
         try:
             try:
-                problem, options, revision = self.request(goal)
+                problem, options, revision = self.prepare(handle, goal, began)
             except RequestError as error:
                 return self.finish(handle, began, error.code, error.message)
             except Exception as error:  # never a crashed node: the goal gets the reason
                 code, message = classify(error)
                 return self.finish(handle, began, code, message)
+            if handle.is_cancel_requested:
+                return self.finish(handle, began, R.CANCELED, "canceled while being prepared")
             job = Job(problem, options)
             key = bytes(handle.goal_id.uuid)
             self.jobs[key] = job
@@ -237,6 +239,35 @@ class PlannerNode(Node):
         finally:
             with self.lock:
                 self.active -= 1
+
+    def prepare(self, handle: Any, goal: Any, began: float) -> tuple[TmpProblem, TmpOptions, int]:
+        """:meth:`request` on a thread of its own (the scene's answer and building the
+        problem can take seconds), with "setup" feedback at ``feedback_rate`` meanwhile:
+        a client that watches for feedback sees a live server."""
+        outcome: list[Any] = []
+        done = threading.Event()
+
+        def run() -> None:
+            try:
+                outcome.append(self.request(goal))
+            except BaseException as error:  # handed to the executor thread, raised there
+                outcome.append(error)
+            finally:
+                done.set()
+
+        thread = threading.Thread(target=run, name="planner-prepare", daemon=True)
+        thread.start()
+        last = 0.0
+        while not done.wait(WAIT_PERIOD):
+            now = time.monotonic()
+            if now - last >= self.feedback_period:
+                last = now
+                handle.publish_feedback(feedback_msg(None, now - began))
+        thread.join()
+        if isinstance(outcome[0], BaseException):
+            raise outcome[0]
+        prepared: tuple[TmpProblem, TmpOptions, int] = outcome[0]
+        return prepared
 
     def wait(self, handle: Any, job: Job, began: float) -> None:
         last = 0.0

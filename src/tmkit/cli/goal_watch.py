@@ -15,8 +15,10 @@ when no feedback (nor the acceptance) has come for ``silence`` seconds it asks:
   waited for ``answer_timeout`` s more.
 
 A lost goal ends with :class:`GoalOutcome` ``lost`` saying why, in about
-``silence + answer_timeout`` s (1.5 s by default) instead of never. The cancel makes
-sure a server that was only stuck does not carry on with a goal nobody waits for.
+``silence + answer_timeout`` s (4 s by default: on a loaded machine a planner
+busy in a long solver call that holds Python's GIL can be silent for over a second)
+instead of never. The cancel makes sure a server that was only stuck does not carry on
+with a goal nobody waits for.
 """
 
 from __future__ import annotations
@@ -61,8 +63,8 @@ class WatchedGoal:
         goal: Any,
         *,
         name: str = "the action server",
-        silence: float = 1.0,
-        answer_timeout: float = 0.5,
+        silence: float = 2.0,
+        answer_timeout: float = 2.0,
         on_feedback: Callable[[Any], None] | None = None,
     ) -> None:
         self._executor = executor
