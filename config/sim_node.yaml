@@ -33,6 +33,11 @@ sim:
     # command that arrived after the last published joint state (a controller that
     # answers each state then runs in lockstep with the simulation). 0: do not wait.
     lockstep_command_timeout: 0.0
+    # Paced mode: > 0 makes each step wait (up to this many wall seconds) for the
+    # controller's answer to the last joint state while a controller answers, so a
+    # controller delayed by a busy machine slows the simulation instead of falling behind
+    # it. 0: the simulation never waits.
+    command_sync_timeout: 0.0
 
     # Publication rates, Hz of simulated time (status: of wall time).
     joint_state_rate: 1000.0

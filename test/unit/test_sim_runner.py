@@ -179,6 +179,28 @@ def test_lockstep_handshake_waits_for_a_command_after_each_state(parts) -> None:
     assert runner2.sync_misses == 0 and runner2.mailbox.received >= 20
 
 
+def test_paced_sync_waits_for_an_answering_controller_and_not_for_a_silent_one(parts) -> None:  # type: ignore[no-untyped-def]
+    now = [100.0]
+    runner, sink, _ = parts(lockstep=False, clock=lambda: now[0], command_timeout=0.5)
+    wait_until(lambda: sink.joints, 5, "the first joint state")
+    now[0] += 0.030  # no controller yet: the simulation runs free
+    wait_until(lambda: runner.sim.steps == 30, 5, "30 free steps")
+    assert runner.sync_misses == 0
+    runner.mailbox.put(["carriage"], [0.1], [])  # a controller speaks: steps wait for it
+    now[0] += 0.020
+    wait_until(lambda: runner.sim.steps == 31, 5, "the step its command answered")
+    time.sleep(0.1)
+    assert runner.sim.steps == 31  # held back: waiting for the answer to the new state
+    for k in range(5):  # each answer lets one more step go
+        runner.mailbox.put(["carriage"], [0.1], [])
+        wait_until(lambda k=k: runner.sim.steps == 32 + k, 5, "one more step")
+    # the controller falls silent: one wait times out, then the steps run free
+    wait_until(lambda: runner.sync_misses == 1, 5, "the missed wait")
+    now[0] += 0.010
+    wait_until(lambda: runner.sim.steps >= 50, 5, "free steps again")
+    assert runner.sync_misses == 1
+
+
 def test_a_failing_request_does_not_stop_the_thread(parts) -> None:  # type: ignore[no-untyped-def]
     runner, _, _ = parts(lockstep=True)
     with pytest.raises(SimError, match="unknown request"):

@@ -39,7 +39,12 @@ Modes (parameter ``mode``): ``paced`` (default) follows the wall clock at
 ``real_time_factor``; ``lockstep`` advances only on ``/sim/step``. With
 ``lockstep_command_timeout`` > 0, each lockstep step first waits (up to that many wall
 seconds) for a command that arrived after the last published joint state: a controller
-that answers every state then runs in deterministic lockstep with the simulation.
+that answers every state then runs in deterministic lockstep with the simulation. In
+paced mode, ``command_sync_timeout`` > 0 does the same while a controller is answering:
+each step waits (up to that long) for the command answering the last state, so a
+controller the machine delays holds the simulation back (its real-time factor drops)
+instead of falling behind the robot; a controller that stops answering is waited for
+once, then the simulation runs free until commands come again.
 """
 
 from __future__ import annotations
@@ -146,7 +151,7 @@ class SimNode(Node):
             rates,
             s.lockstep,
             s.real_time_factor,
-            s.lockstep_command_timeout,
+            s.command_sync_timeout if not s.lockstep else s.lockstep_command_timeout,
         )
         self.renderer = RenderWorker(model, s.render_shadows)
         self.meter = RateMeter(window=1.0)

@@ -40,6 +40,7 @@ DEFAULTS: Mapping[str, Any] = {
     "object_pose_rate": 100.0,
     "status_rate": 10.0,
     "lockstep_command_timeout": 0.0,
+    "command_sync_timeout": 0.0,
     "timestep": 0.001,
     "movable_type": "moveable",
     "servo_gains": [f"{g.pattern} {g.kp:g} {g.kv:g}" for g in DEFAULT_GAINS],
@@ -61,7 +62,8 @@ STANDARD = ("use_sim_time", "start_type_description_service")
 @dataclass(frozen=True)
 class NodeSettings:
     """What the node runs with. Rates are Hz of simulated time (``status_rate``: of wall
-    time); ``scene_timeout`` and ``lockstep_command_timeout`` are wall seconds."""
+    time); ``scene_timeout``, ``lockstep_command_timeout`` and ``command_sync_timeout``
+    are wall seconds."""
 
     scene_files: tuple[str, ...] = ()
     package_dirs: tuple[str, ...] = ()
@@ -74,6 +76,7 @@ class NodeSettings:
     object_pose_rate: float = 100.0
     status_rate: float = 10.0
     lockstep_command_timeout: float = 0.0
+    command_sync_timeout: float = 0.0
     render_shadows: bool = False
     options: SimOptions = field(default_factory=SimOptions)
 
@@ -125,6 +128,7 @@ def settings_of(values: Mapping[str, Any]) -> NodeSettings:
         object_pose_rate=get.positive("object_pose_rate"),
         status_rate=get.positive("status_rate"),
         lockstep_command_timeout=get.number("lockstep_command_timeout"),
+        command_sync_timeout=get.number("command_sync_timeout"),
         render_shadows=get.boolean("render_shadows"),
         options=options,
     )

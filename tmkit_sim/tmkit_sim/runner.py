@@ -144,6 +144,8 @@ class SimRunner:
         self.timestep_ns = round(sim.model.timestep * 1e9)
         self.epoch_ns = 0
         self.sync_misses = 0
+        self._syncing = False  # paced mode: a controller answers, so steps wait for it
+        self._heard = 0  # commands received when the last sync wait was missed
         self._requests: queue.SimpleQueue[tuple[str, Any, Reply]] = queue.SimpleQueue()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="simulation", daemon=True)
@@ -200,10 +202,25 @@ class SimRunner:
     def _paced_steps(self) -> None:
         now = self.clock()
         for _ in range(self.pacer.due(now, self.sim.steps)):
+            self._await_command()
             self._one_step()
         delay = self.pacer.next_time(self.sim.steps) - self.clock()
         if delay > 0:
             self._stop.wait(min(delay, 0.01))
+
+    def _await_command(self) -> None:
+        """Paced with a command timeout: wait for the command answering the last state
+        while a controller answers; a missed wait stops waiting until the next command."""
+        if self.command_timeout <= 0:
+            return
+        mailbox = self.mailbox
+        if not self._syncing:
+            self._syncing = mailbox.received > self._heard
+            if not self._syncing:
+                return
+        if not mailbox.wait_newer(self._published_count, self.command_timeout):
+            self.sync_misses += 1
+            self._syncing, self._heard = False, mailbox.received
 
     def _one_step(self) -> None:
         self.mailbox.take(self.sim)
