@@ -191,6 +191,9 @@ def test_five_clients_at_once_each_get_a_result(
             c.close()
     assert all(o is not None and o.ok for o in outcomes), outcomes
     codes = sorted(o.result.error_code for o in outcomes)
+    for o in outcomes:
+        if o.result.error_code not in (Plan.Result.BUSY, Plan.Result.SUCCESS):
+            print(f"FIGURE 5 clients: {o.result.error_code} {o.result.error_message}")
     print(f"FIGURE 5 clients at once: codes {codes} in {took:.2f} s")
     # one goal is planned; the others are answered BUSY (queue_goals is false)
     assert codes.count(Plan.Result.BUSY) >= 1
