@@ -13,6 +13,12 @@ parameters:
   # the wall clock runs its reference ahead of the simulated robot by more than the path
   # tolerance. (test/integration/test_control_node.py runs its rigs so for that reason.)
   control: {use_sim_time: true}
+  # The simulation at half real time: the controller answering each joint state then has
+  # twice the wall time per simulated step. At full speed on the loaded machine its
+  # commands fell behind the reference (right_e1 by 0.1 rad, the path tolerance).
   sim: {real_time_factor: 0.5}
 stages: [scene, plan, execute]
+# s for the graph to come up: a cold start converts the robot's meshes, and a loaded
+# machine (seen: load 30 on two cores) took over 120 s.
+up_timeout: 300
 plan: {domain: table, problem: table, timeout: 300}
