@@ -120,7 +120,9 @@ def test_invalid_motions_are_rejected_before_anything_moves(
     from tmkit_interfaces.action import Execute
 
     cache = tmp_path / "cache"
-    rig = start_rig(node_env, tmp_path, cache, control_params=SIM_TIME, started=processes)
+    rig = start_rig(
+        node_env, tmp_path, cache, control_params=SIM_TIME, started=processes, timeout=300.0
+    )
     probe = ControlProbe(rclpy_context)
     try:
         commands = probe.subscribe(JointState, "/joint_commands")
