@@ -266,7 +266,8 @@ def test_the_recording_replays_into_an_equal_recording(
     assert played > 1000 and len(replayed["/joint_states"]) > 500
     # the last release is in the window, and the timing is the recording's over the rate
     assert replayed["/scene/reparent"]
-    span = (original["/joint_states"][-1].log_time_ns - first_ns) / 1e9 / rate
+    window = [m.log_time_ns for m in original["/joint_states"] if m.log_time_ns >= first_ns]
+    span = (window[-1] - window[0]) / 1e9 / rate
     states = replayed["/joint_states"]
     span_again = (states[-1].log_time_ns - states[0].log_time_ns) / 1e9
     assert abs(span_again - span) < 0.1 * span + 0.5
