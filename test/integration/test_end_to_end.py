@@ -142,12 +142,11 @@ def check_run(executed: Executed) -> None:
         (s.frame, s.new_parent) for step in steps for s in step.segments if s.kind == s.REPARENT
     ]
     grasps = [f for f, parent in reparents if parent in HANDS]
-    sim_log = (logs / "sim.log").read_text()
+    sim_log, control_log = (logs / "sim.log").read_text(), (logs / "control.log").read_text()
+    assert "mode lockstep" in sim_log and "(sim time, driven by joint states)" in control_log
     assert re.findall(r"grasped (\w+) with", sim_log) == grasps
     assert re.findall(r"released (\w+) ", sim_log) == [f for f, p in reparents if p not in HANDS]
-    placed = re.findall(
-        r"placed (\w+) ([\d.]+) mm from its plan pose", (logs / "control.log").read_text()
-    )
+    placed = re.findall(r"placed (\w+) ([\d.]+) mm from its plan pose", control_log)
     assert [f for f, _ in placed] == [f for f, p in reparents if p not in HANDS]
     assert all(float(mm) <= GOAL_TOLERANCE_M * 1000 for _, mm in placed), placed
 
