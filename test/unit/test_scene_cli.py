@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from tmkit.scene import compiled_format as fmt
 from tmkit.scene.compiled import load_compiled
 from tmkit.scene.compose import load_scene
 from tmkit.scene.summary import format_summary, summarize
@@ -44,7 +45,7 @@ def test_compile_then_info(tmp_path: Path) -> None:
     assert f"wrote {out}:" in result.stdout and "127 frames" in result.stdout
     info = tmkit("scene", "info", out)
     assert info.returncode == 0, info.stderr
-    assert "format version 1" in info.stdout and "verified" in info.stdout
+    assert f"format version {fmt.VERSION}" in info.stdout and "verified" in info.stdout
     assert "meshes:      17 loaded" in info.stdout
     assert (
         load_compiled(out).names()

@@ -50,6 +50,39 @@ def test_behaves_like_a_dict_and_old_versions_never_change(ops) -> None:
     assert PMap.from_items(model.items()) == current
 
 
+@settings(max_examples=200, deadline=None)
+@given(st.dictionaries(keys, st.integers(), max_size=40), operations)
+def test_a_bulk_built_map_and_its_changes_behave_like_dicts(initial, ops) -> None:
+    """Changes to a map built by from_items (removing, re-adding and rebinding its
+    bulk-built keys) leave it and every earlier version as the dicts say."""
+    current = PMap.from_items(initial.items())
+    model = dict(initial)
+    history = [(current, dict(model))]
+    for op, key, value in ops:
+        if op == "set":
+            current = current.set(key, value)
+            model[key] = value
+        elif key in model:
+            current = current.delete(key)
+            del model[key]
+        else:
+            try:
+                current.delete(key)
+            except KeyError:
+                pass
+            else:
+                raise AssertionError(f"delete of missing {key!r} must raise")
+        history.append((current, dict(model)))
+    for version, expected in history:
+        assert len(version) == len(expected)
+        assert sorted(map(repr, version)) == sorted(map(repr, expected))
+        assert dict(version.items()) == expected
+        for key in [*initial, *expected]:
+            assert (key in version) == (key in expected)
+            assert version.get(key, "absent") == expected.get(key, "absent")
+    assert PMap.from_items(model.items()) == current == PMap.from_items(current.items())
+
+
 def test_full_hash_collisions_are_kept_apart() -> None:
     a, b, c = CollidingKey("a"), CollidingKey("b"), CollidingKey("c")
     m = PMap().set(a, 1).set(b, 2).set(c, 3)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import mmap
 import os
+import stat
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -22,6 +23,8 @@ import numpy as np
 import xxhash
 
 from tmkit.scene import compiled_format as fmt
+from tmkit.scene.compiled_graph import graph_of
+from tmkit.scene.compiled_reader import read_tables
 from tmkit.scene.compiled_writer import encode
 from tmkit.scene.errors import SceneError
 from tmkit.scene.fragment import SceneFragment, combine
@@ -73,34 +76,48 @@ def load_compiled(paths: str | Path | Sequence[str | Path], verify: bool = True)
     """The scene graph of one compiled file, or of several composed in order (a robot,
     then environments built against it). ``verify=False`` skips the checksum of the
     mesh data (the tables' checksum is always checked)."""
-    items = [paths] if isinstance(paths, str | Path) else list(paths)
+    if isinstance(paths, str | Path):
+        return _Mapped(paths, verify).graph()
+    items = list(paths)
+    if len(items) == 1:
+        return _Mapped(items[0], verify).graph()
     return combine([load_fragment(p, verify) for p in items])
 
 
 def read_info(path: str | Path) -> CompiledInfo:
     """The header of a compiled scene, after checking both checksums."""
-    view = _Mapped(Path(path), verify=True)
+    view = _Mapped(path, verify=True)
     return view.info
 
 
 def load_fragment(path: str | Path, verify: bool = True) -> SceneFragment:
     """The frames, allowed pairs and provenance of one compiled file."""
-    return _Mapped(Path(path), verify).fragment()
+    mapped = _Mapped(path, verify)
+    return read_tables(mapped).fragment(mapped.name)
 
 
 class _Mapped:
     """A checked memory map of one compiled scene."""
 
-    def __init__(self, path: Path, verify: bool) -> None:
-        self.name = str(path)
+    def __init__(self, path: str | Path, verify: bool) -> None:
+        self.name = os.fspath(path)
         try:
-            with path.open("rb") as stream:
-                size = os.fstat(stream.fileno()).st_size
+            descriptor = os.open(path, os.O_RDONLY | os.O_CLOEXEC | os.O_NONBLOCK)
+            try:
+                status = os.fstat(descriptor)
+                if not stat.S_ISREG(status.st_mode):
+                    raise SceneError(
+                        f"cannot read compiled scene {path}: it is not a regular file",
+                        expected="a readable .tmks file",
+                    )
+                size = status.st_size
                 if size < fmt.HEADER_SIZE:
                     raise self.error(
                         f"is truncated: {size} bytes, less than the {fmt.HEADER_SIZE}-byte header"
                     )
-                self.map = mmap.mmap(stream.fileno(), 0, access=mmap.ACCESS_READ)
+                self.map = mmap.mmap(descriptor, 0, access=mmap.ACCESS_READ)
+            finally:
+                os.close(descriptor)
         except OSError as error:
             raise SceneError(
                 f"cannot read compiled scene {path}: {error.strerror}",
@@ -149,7 +166,6 @@ class _Mapped:
             raise self.error("is damaged: a table lies outside the file")
         return np.frombuffer(self.map, dtype=dtype, count=count, offset=offset)
 
-    def fragment(self) -> SceneFragment:
-        from tmkit.scene.compiled_reader import read_tables
-
-        return read_tables(self)
+    def graph(self) -> SceneGraph:
+        """The checked scene graph of this one file."""
+        return graph_of(read_tables(self), self.name)

@@ -1,12 +1,18 @@
-"""The layout of compiled scene files (``.tmks``), version 1.
+"""The layout of compiled scene files (``.tmks``), version 2.
 
 All integers and floats are little-endian. The file is::
 
     header     128 bytes   magic, version, sizes and offsets, two checksums
     tables     at 64-byte boundaries: the section directory, the string blob,
-               frames, geometry, meshes, type ids, allowed pairs, lists
+               frames, geometry, meshes, type ids, allowed pairs, lists, the robot
+               description (UTF-8)
     data       at a 64-byte boundary: mesh vertex (float32 × 3) and triangle
                (uint32 × 3) buffers, each at a 64-byte boundary
+
+Version 2 added the frame index of each frame's parent (what the loader needs to build
+the graph's indexes without searching: parents come first, so there is no cycle) and
+moved the robot description out of the string blob. Files of version 1 are refused
+with a request to recompile.
 
 The tables checksum (XXH3-64) covers the header's first 56 bytes and the tables; the
 data checksum covers the data section. Strings are one UTF-8 blob of NUL-separated
@@ -22,7 +28,7 @@ import struct
 import numpy as np
 
 MAGIC = b"TMKSCENE"
-VERSION = 1
+VERSION = 2
 ALIGNMENT = 64
 HEADER_SIZE = 128
 
@@ -32,19 +38,20 @@ HEADER = struct.Struct("<8sIIQQQQQQQ")
 HASHED_HEADER_BYTES = 56  # magic .. data size: what the tables checksum includes
 
 #: (offset, count) of: strings (count = bytes), frames, geometry, meshes, type ids,
-#: allowed pairs, lists; then the string ids of the root name and the robot
-#: description, and (first, count) in the lists table of the sources and URDF paths.
-DIRECTORY = struct.Struct("<" + "QQ" * 7 + "IIIIII")
+#: allowed pairs, lists, the robot description (count = bytes); then the string id of
+#: the root name, and (first, count) in the lists table of the sources and URDF paths.
+DIRECTORY = struct.Struct("<" + "QQ" * 8 + "IIIII")
 
 FRAME = np.dtype(
     [
         ("name", "<u4"),
         ("parent", "<u4"),
         ("variable", "<u4"),
+        ("parent_index", "<i4"),  # in this file's frame table (earlier); -1: outside it
         ("kind", "u1"),
         ("has_limits", "u1"),
         ("has_inertial", "u1"),
-        ("pad", "u1"),
+        ("pad", "u1", (5,)),
         ("T", "<f8", (4, 4)),
         ("axis", "<f8", (3,)),
         ("multiplier", "<f8"),

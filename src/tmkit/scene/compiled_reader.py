@@ -4,13 +4,15 @@ The tables are read column by column (one numpy call per column) and the values 
 assembled directly: a compiled file holds only values its writer took from a checked
 scene graph (and its checksum proved intact), so the checks of the normal
 constructors are not repeated. Transforms and mesh buffers are read-only views of the
-map, never copies.
+map, never copies. Every index the reader follows is range-checked first, so a
+damaged (or hostile, re-checksummed) file is a :class:`SceneError`, never a crash.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, Protocol, TypeVar
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -32,9 +34,12 @@ from tmkit.scene.geometry import (
 )
 from tmkit.scene.graph import SceneMetadata
 
-T = TypeVar("T")
 _JOINT_KINDS = tuple(JointKind)  # index = stored value
 _NO_TYPES: frozenset[str] = frozenset()
+_VERTICES = np.dtype((fmt.VERTEX, (3,)))  # one row of a mesh's n × 3 buffers
+_TRIANGLES = np.dtype((fmt.INDEX, (3,)))
+# Values are assembled as object.__new__(cls) plus their __dict__ (module docstring).
+_new = object.__new__
 
 
 class MappedScene(Protocol):
@@ -49,65 +54,89 @@ class MappedScene(Protocol):
     def error(self, what: str) -> SceneError: ...
 
 
-def _assemble(cls: type[T], fields: dict[str, Any]) -> T:
-    """An instance of the (frozen) dataclass ``cls`` with exactly ``fields``, without
-    running its constructor's checks (see the module docstring)."""
-    instance = object.__new__(cls)
-    instance.__dict__.update(fields)
-    return instance
+@dataclass(frozen=True)
+class Tables:
+    """The values of one compiled file, and the raw columns the graph builder checks."""
+
+    frames: tuple[Frame, ...]
+    names: list[str]
+    strings: list[str]
+    root: str
+    root_id: int
+    frame_table: np.ndarray[Any, Any]
+    allowed_ids: np.ndarray[Any, Any]  # string ids, two per pair
+    metadata: SceneMetadata
+
+    def fragment(self, source: str) -> SceneFragment:
+        """The frames and allowed pairs as a fragment (for composition)."""
+        strings = self.strings
+        names = [strings[i] for i in self.allowed_ids.tolist()]
+        pairs = tuple(zip(names[0::2], names[1::2], strict=True))
+        return SceneFragment(self.frames, pairs, self.metadata, self.root, source)
 
 
-def read_tables(mapped: MappedScene) -> SceneFragment:
-    """The fragment stored in ``mapped``."""
+def read_tables(mapped: MappedScene) -> Tables:
+    """The tables stored in ``mapped``."""
     directory = fmt.DIRECTORY.unpack_from(mapped.map, mapped.tables_offset)
-    s_off, s_len, f_off, f_n, g_off, g_n, m_off, m_n, t_off, t_n, a_off, a_n, l_off, l_n = (
-        directory[:14]
-    )
-    root_id, description_id, sources_first, sources_n, urdfs_first, urdfs_n = directory[14:]
-    strings = bytes(mapped.map[s_off : s_off + s_len]).decode("utf-8").split("\0")
+    s_off, s_len, f_off, f_n, g_off, g_n, m_off, m_n, t_off, t_n, a_off, a_n = directory[:12]
+    l_off, l_n, d_off, d_len = directory[12:16]
+    root_id, sources_first, sources_n, urdfs_first, urdfs_n = directory[16:]
+    if s_off + s_len > len(mapped.map) or d_off + d_len > len(mapped.map):
+        raise mapped.error("is damaged: a table lies outside the file")
+    try:
+        strings = mapped.map[s_off : s_off + s_len].decode("utf-8").split("\0")
+        description = mapped.map[d_off : d_off + d_len].decode("utf-8")
+    except UnicodeDecodeError:
+        raise mapped.error("is damaged: its strings are not UTF-8") from None
     frames = mapped.array(fmt.FRAME, f_off, f_n)
     geometry = mapped.array(fmt.GEOMETRY, g_off, g_n)
     meshes = mapped.array(fmt.MESH, m_off, m_n)
     type_ids = mapped.array(fmt.U32, t_off, t_n).tolist()
-    allowed = mapped.array(fmt.U32, a_off, 2 * a_n).tolist()
+    allowed = mapped.array(fmt.U32, a_off, 2 * a_n)
     lists = mapped.array(fmt.U32, l_off, l_n).tolist()
-    _check_ranges(mapped, frames, geometry, len(type_ids))
+    _check_ranges(mapped, frames, geometry, meshes, len(type_ids), len(strings), allowed)
     try:
         types = [strings[i] for i in type_ids]
         built_geometry = _geometries(geometry, _meshes(mapped, meshes, strings), types)
-        built_frames = _frames(frames, strings, built_geometry)
+        names = [strings[i] for i in frames["name"].tolist()]
+        built_frames = _frames(frames, names, strings, built_geometry)
         metadata = SceneMetadata(
             sources=tuple(strings[i] for i in lists[sources_first : sources_first + sources_n]),
-            robot_description=strings[description_id],
+            robot_description=description,
             urdf_paths=tuple(strings[i] for i in lists[urdfs_first : urdfs_first + urdfs_n]),
         )
-        names = [strings[i] for i in allowed]
         root = strings[root_id]
     except (IndexError, ValueError):  # an index or offset out of range
         raise mapped.error("is damaged: a table refers outside its bounds") from None
-    pairs = tuple(zip(names[0::2], names[1::2], strict=True))
-    return SceneFragment(built_frames, pairs, metadata, root, mapped.name)
+    return Tables(built_frames, names, strings, root, root_id, frames, allowed, metadata)
 
 
 def _check_ranges(
     mapped: MappedScene,
     frames: np.ndarray[Any, Any],
     geometry: np.ndarray[Any, Any],
+    meshes: np.ndarray[Any, Any],
     type_count: int,
+    string_count: int,
+    allowed: np.ndarray[Any, Any],
 ) -> None:
-    """The ranges and codes the reader slices or branches on without Python checking
-    them: out-of-range list indices and buffer offsets raise and are reported as damage
-    by the caller."""
+    """The ranges and codes the reader slices, branches or indexes on without Python
+    checking them: out-of-range indices raise and are reported as damage."""
     bad = False
     if len(frames):
         ends = frames["geometry_first"].astype(np.int64) + frames["geometry_count"]
-        bad = int(ends.max()) > len(geometry)
+        strings = np.concatenate((frames["name"], frames["parent"], frames["variable"]))
+        bad = int(ends.max()) > len(geometry) or int(strings.max()) >= string_count
+        bad = bad or int(frames["kind"].max()) >= len(_JOINT_KINDS)
     if len(geometry):
         type_ends = geometry["types_first"].astype(np.int64) + geometry["types_count"]
         kinds = geometry["shape"]
         mesh = geometry["mesh"]
         bad = bad or int(type_ends.max()) > type_count or int(mesh.min()) < -1
+        bad = bad or int(mesh.max()) >= len(meshes) or int(kinds.max()) > ShapeKind.MESH
         bad = bad or bool(np.any((mesh < 0) & (kinds >= ShapeKind.MESH)))
+    if len(allowed):
+        bad = bad or int(allowed.max()) >= string_count
     if bad:
         raise mapped.error("is damaged: a table refers outside its bounds")
 
@@ -115,32 +144,47 @@ def _check_ranges(
 def _meshes(mapped: MappedScene, table: np.ndarray[Any, Any], strings: list[str]) -> list[Mesh]:
     result: list[Mesh] = []
     data_by_offset: dict[int, MeshData] = {}
-    for uri, path, sha, has_data, scale, v_off, v_n, t_off, t_n in table.tolist():
+    size = len(mapped.map)
+    scales = zip(*table["scale"].T.tolist(), strict=True)
+    columns = zip(
+        table["uri"].tolist(),
+        table["path"].tolist(),
+        table["sha256"].tolist(),
+        table["has_data"].tolist(),
+        scales,
+        table["vertex_offset"].tolist(),
+        table["vertex_count"].tolist(),
+        table["triangle_offset"].tolist(),
+        table["triangle_count"].tolist(),
+        strict=True,
+    )
+    for uri, path, sha, has_data, scale, v_off, v_n, t_off, t_n in columns:
         data = None
         if has_data:
             data = data_by_offset.get(v_off)
             if data is None:
-                if v_off + 12 * v_n > len(mapped.map) or t_off + 12 * t_n > len(mapped.map):
+                if v_off + 12 * v_n > size or t_off + 12 * t_n > size:
                     raise ValueError("a mesh buffer lies outside the file")
-                vertices = np.frombuffer(mapped.map, fmt.VERTEX, 3 * v_n, v_off).reshape(v_n, 3)
-                triangles = np.frombuffer(mapped.map, fmt.INDEX, 3 * t_n, t_off).reshape(t_n, 3)
-                data = _assemble(
-                    MeshData, {"vertices": vertices, "triangles": triangles, "sha256": strings[sha]}
+                data = _new(MeshData)
+                data.__dict__.update(
+                    {
+                        "vertices": np.frombuffer(mapped.map, _VERTICES, v_n, v_off),
+                        "triangles": np.frombuffer(mapped.map, _TRIANGLES, t_n, t_off),
+                        "sha256": strings[sha],
+                    }
                 )
                 data_by_offset[v_off] = data
-        result.append(
-            _assemble(
-                Mesh,
-                {"uri": strings[uri], "path": strings[path], "scale": tuple(scale), "data": data},
-            )
+        mesh = _new(Mesh)
+        mesh.__dict__.update(
+            {"uri": strings[uri], "path": strings[path], "scale": scale, "data": data}
         )
+        result.append(mesh)
     return result
 
 
 def _geometries(
     table: np.ndarray[Any, Any], meshes: list[Mesh], types: list[str]
 ) -> list[Geometry]:
-    Ts = table["T"]
     columns = zip(
         table["shape"].tolist(),
         table["visual"].tolist(),
@@ -150,46 +194,45 @@ def _geometries(
         table["types_first"].tolist(),
         table["types_count"].tolist(),
         table["dims"].tolist(),
-        table["color"].tolist(),
+        list(table["T"]),
+        zip(*table["color"].T.tolist(), strict=True),
         table["alpha"].tolist(),
-        table["specular"].tolist(),
+        zip(*table["specular"].T.tolist(), strict=True),
         strict=True,
     )
     result = []
-    for i, (kind, visual, collision, no_shadow, mesh, t_first, t_n, dims, color, alpha,
-            specular) in enumerate(columns):  # fmt: skip
-        result.append(
-            _assemble(
-                Geometry,
-                {
-                    "shape": meshes[mesh] if mesh >= 0 else _primitive(kind, dims),
-                    "T_frame_geometry": Ts[i],
-                    "color": tuple(color),
-                    "alpha": alpha,
-                    "specular": tuple(specular),
-                    "visual": visual == 1,
-                    "collision": collision == 1,
-                    "no_shadow": no_shadow == 1,
-                    "types": frozenset(types[t_first : t_first + t_n]) if t_n else _NO_TYPES,
-                },
-            )
+    for (kind, visual, collision, no_shadow, mesh, t_first, t_n, dims, T, color, alpha,
+            specular) in columns:  # fmt: skip
+        geometry = _new(Geometry)
+        geometry.__dict__.update(
+            {
+                "shape": meshes[mesh] if mesh >= 0 else _primitive(kind, dims),
+                "T_frame_geometry": T,
+                "color": color,
+                "alpha": alpha,
+                "specular": specular,
+                "visual": visual == 1,
+                "collision": collision == 1,
+                "no_shadow": no_shadow == 1,
+                "types": frozenset(types[t_first : t_first + t_n]) if t_n else _NO_TYPES,
+            }
         )
+        result.append(geometry)
     return result
 
 
 def _frames(
-    table: np.ndarray[Any, Any], strings: list[str], geometries: list[Geometry]
+    table: np.ndarray[Any, Any], names: list[str], strings: list[str], geometries: list[Geometry]
 ) -> tuple[Frame, ...]:
-    Ts = table["T"]
-    T_inertials = table["T_inertial"]
-    kinds = table["kind"].tolist()
-    joints: dict[int, Joint] = {}
-    moving = [i for i, kind in enumerate(kinds) if kind != JointKind.FIXED]
+    count = len(names)
+    joints: list[Joint | None] = [None] * count
+    moving = np.flatnonzero(table["kind"]).tolist()
     if moving:
         rows = table[moving]
-        for i, axis, variable, multiplier, offset, has_limits, limits in zip(
+        for i, kind, axis, variable, multiplier, offset, has_limits, limits in zip(
             moving,
-            rows["axis"].tolist(),
+            rows["kind"].tolist(),
+            zip(*rows["axis"].T.tolist(), strict=True),
             rows["variable"].tolist(),
             rows["multiplier"].tolist(),
             rows["offset"].tolist(),
@@ -200,67 +243,79 @@ def _frames(
             bounds = None
             if has_limits:
                 lower, upper, velocity, effort = limits
-                bounds = _assemble(
-                    Limits,
+                bounds = _new(Limits)
+                bounds.__dict__.update(
                     {
                         "lower": lower,
                         "upper": upper,
                         "velocity": None if math.isnan(velocity) else velocity,
                         "effort": None if math.isnan(effort) else effort,
-                    },
+                    }
                 )
-            joints[i] = _assemble(
-                Joint,
+            joint = joints[i] = _new(Joint)
+            joint.__dict__.update(
                 {
-                    "kind": _JOINT_KINDS[kinds[i]],
-                    "axis": tuple(axis),
+                    "kind": _JOINT_KINDS[kind],
+                    "axis": axis,
                     "variable": strings[variable],
                     "multiplier": multiplier,
                     "offset": offset,
                     "limits": bounds,
-                },
+                }
             )
-    inertials: dict[int, Inertial] = {}
+    inertials: list[Inertial | None] = [None] * count
     with_mass = np.flatnonzero(table["has_inertial"]).tolist()
     if with_mass:
         rows = table[with_mass]
-        for i, mass, inertia in zip(
-            with_mass, rows["mass"].tolist(), rows["inertia"].tolist(), strict=True
+        for i, mass, T, inertia in zip(
+            with_mass,
+            rows["mass"].tolist(),
+            list(table["T_inertial"][with_mass]),
+            zip(*rows["inertia"].T.tolist(), strict=True),
+            strict=True,
         ):
-            inertials[i] = _assemble(
-                Inertial,
-                {"mass": mass, "T_frame_inertial": T_inertials[i], "inertia": tuple(inertia)},
-            )
-    names = [strings[i] for i in table["name"].tolist()]
-    parents = [strings[i] for i in table["parent"].tolist()]
-    firsts = table["geometry_first"].tolist()
-    counts = table["geometry_count"].tolist()
-    joint_of = joints.get
-    inertial_of = inertials.get
-    return tuple(
-        _assemble(
-            Frame,
+            inertial = inertials[i] = _new(Inertial)
+            inertial.__dict__.update({"mass": mass, "T_frame_inertial": T, "inertia": inertia})
+    result = []
+    for name, parent, T, joint, first, n, inertial in zip(
+        names,
+        [strings[i] for i in table["parent"].tolist()],
+        list(table["T"]),
+        joints,
+        table["geometry_first"].tolist(),
+        table["geometry_count"].tolist(),
+        inertials,
+        strict=True,
+    ):
+        frame = _new(Frame)
+        frame.__dict__.update(
             {
-                "name": names[i],
-                "parent": parents[i],
-                "T_parent_frame": Ts[i],
-                "joint": joint_of(i),
-                "geometry": tuple(geometries[firsts[i] : firsts[i] + counts[i]]),
-                "inertial": inertial_of(i),
+                "name": name,
+                "parent": parent,
+                "T_parent_frame": T,
+                "joint": joint,
+                "geometry": tuple(geometries[first : first + n]) if n else (),
+                "inertial": inertial,
                 "origin": None,
-            },
+            }
         )
-        for i in range(len(names))
-    )
+        result.append(frame)
+    return tuple(result)
 
 
 def _primitive(kind: int, dims: list[float]) -> Shape:
+    shape: Shape
     if kind == ShapeKind.BOX:
-        return _assemble(Box, {"dimension": (dims[0], dims[1], dims[2])})
-    if kind == ShapeKind.SPHERE:
-        return _assemble(Sphere, {"radius": dims[0]})
-    if kind == ShapeKind.CYLINDER:
-        return _assemble(Cylinder, {"height": dims[0], "radius": dims[1]})
-    if kind == ShapeKind.CONE:
-        return Cone(dims[0], dims[1], dims[2])
-    return Grid((dims[0], dims[1]), (dims[2], dims[3]), dims[4])
+        shape = _new(Box)
+        shape.__dict__["dimension"] = (dims[0], dims[1], dims[2])
+    elif kind == ShapeKind.SPHERE:
+        shape = _new(Sphere)
+        shape.__dict__["radius"] = dims[0]
+    elif kind == ShapeKind.CYLINDER:
+        shape = _new(Cylinder)
+        shape.__dict__.update({"height": dims[0], "radius": dims[1]})
+    elif kind == ShapeKind.CONE:
+        shape = Cone(dims[0], dims[1], dims[2])
+    else:
+        shape = Grid((dims[0], dims[1]), (dims[2], dims[3]), dims[4])
+    return shape

@@ -45,11 +45,14 @@ def encode(fragment: SceneFragment) -> bytes:
     mesh_shapes: list[Mesh] = []
     mesh_index: dict[int, int] = {}
     type_ids: list[int] = []
+    position_of: dict[str, int] = {}
     g = 0
     for i, frame in enumerate(fragment.frames):
         record = frames[i]
         record["name"] = strings(frame.name)
         record["parent"] = strings(frame.parent)
+        record["parent_index"] = position_of.get(frame.parent, -1)
+        position_of[frame.name] = i
         record["T"] = frame.T_parent_frame
         record["limits"] = (-math.inf, math.inf, math.nan, math.nan)
         record["multiplier"] = 1.0
@@ -109,7 +112,7 @@ def encode(fragment: SceneFragment) -> bytes:
     urdf_first = len(lists)
     lists += [strings(s) for s in fragment.metadata.urdf_paths]
     root_id = strings(fragment.root)
-    description_id = strings(fragment.metadata.robot_description)
+    description = fragment.metadata.robot_description.encode("utf-8")
     meshes = np.zeros(len(mesh_shapes), dtype=fmt.MESH)
     for i, mesh in enumerate(mesh_shapes):
         meshes[i]["uri"] = strings(mesh.uri)
@@ -129,6 +132,7 @@ def encode(fragment: SceneFragment) -> bytes:
         np.asarray(type_ids, dtype=fmt.U32).tobytes(),
         np.asarray(allowed, dtype=fmt.U32).tobytes(),
         np.asarray(lists, dtype=fmt.U32).tobytes(),
+        description,
     ]
     offsets = []
     for content in sections:
@@ -169,7 +173,8 @@ def encode(fragment: SceneFragment) -> bytes:
         offsets[4], len(type_ids),
         offsets[5], len(fragment.allowed),
         offsets[6], len(lists),
-        root_id, description_id, 0, len(fragment.metadata.sources), urdf_first,
+        offsets[7], len(description),
+        root_id, 0, len(fragment.metadata.sources), urdf_first,
         len(fragment.metadata.urdf_paths),
     )  # fmt: skip
     out = bytearray(file_size)

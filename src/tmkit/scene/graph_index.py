@@ -9,7 +9,7 @@ O(log n); the stamps keep the order in which children came.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 from tmkit.errors import one_of
@@ -75,7 +75,38 @@ def index_frames(
             f"allowed collision names unknown frame '{min(unknown)}'",
             expected=one_of(by_name),
         )
-    stamps = {frame.name: i for i, frame in enumerate(frame_list)}
+    return _index(frame_list, by_name, children, allowed_pairs)
+
+
+def index_tree(frames: Sequence[Frame], allowed: frozenset[tuple[str, str]]) -> GraphIndex:
+    """The indexes of ``frames`` known to form a tree already: names unique (none the
+    root's), every parent the root or an earlier frame, and ``allowed`` pairs (a, b)
+    with a <= b naming frames. Nothing is checked (a compiled scene's reader proves
+    these from its tables, vectorized); use :func:`index_frames` for anything else."""
+    by_name: dict[str, Frame] = {}
+    children: dict[str, list[str]] = {}
+    for frame in frames:
+        name = frame.name
+        by_name[name] = frame
+        siblings = children.get(frame.parent)
+        if siblings is None:
+            children[frame.parent] = [name]
+        else:
+            siblings.append(name)
+    return _index(frames, by_name, children, allowed)
+
+
+def _index(
+    frames: Sequence[Frame],
+    by_name: dict[str, Frame],
+    children: dict[str, list[str]],
+    allowed: frozenset[tuple[str, str]],
+) -> GraphIndex:
+    """The maps of checked ``frames``: ``by_name`` and the ``children`` of each parent
+    in the order of ``frames`` (their stamps, for parents of many children)."""
+    stamps: dict[str, int] = {}
+    if any(len(names) > SMALL_DEGREE for names in children.values()):
+        stamps = {frame.name: i for i, frame in enumerate(frames)}
     return GraphIndex(
         PMap.from_items(by_name.items()),
         PMap.from_items(
@@ -87,8 +118,8 @@ def index_frames(
             )
             for parent, names in children.items()
         ),
-        allowed_pairs,
-        len(frame_list),
+        allowed,
+        len(frames),
     )
 
 

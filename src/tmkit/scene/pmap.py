@@ -1,4 +1,5 @@
-"""A persistent (immutable) hash map: a hash array mapped trie (HAMT).
+"""A persistent (immutable) hash map: a hash array mapped trie (HAMT) over an
+optional bulk-built base.
 
 ``m.set(k, v)`` and ``m.delete(k)`` return a new map and leave ``m`` unchanged. The new
 map shares every node off the path to ``k`` with the old one (path copying), so a
@@ -6,8 +7,16 @@ change costs O(log₃₂ n) time and memory — a few small tuples — and value
 copied. Old maps stay valid for as long as anyone holds them; that is what lets the
 planner backtrack through old scene graphs for free.
 
-Iteration order follows the hashes and is not meaningful; callers that need an order
-keep it themselves (the scene graph orders frames by its tree).
+A map built in bulk (:meth:`PMap.from_items`, how every scene graph starts) keeps
+those items in a private dict that nothing ever mutates, shared by every map derived
+from it; the trie then holds only the changes made since (a removed base item is a
+tombstone leaf). Building costs one dict, O(n) with a small constant, instead of a
+trie node per hash prefix; a change costs O(log₃₂ k) for the k keys changed since the
+build, never O(n); a lookup is one trie descent (none when nothing changed) and one
+dict probe.
+
+Iteration order is not meaningful; callers that need an order keep it themselves (the
+scene graph orders frames by its tree).
 """
 
 from __future__ import annotations
@@ -23,6 +32,7 @@ _BITS = 5
 _MASK = (1 << _BITS) - 1
 _HASH_BITS = 64
 _MISSING = object()
+_DELETED = object()  # in the trie: the bulk-built item of this key is gone
 
 
 # A leaf is a plain tuple (hash, key, value): the cheapest object Python makes.
@@ -151,33 +161,6 @@ def _dissoc(node: _Node, shift: int, h: int, key: object) -> _Node | None:
     return _Branch(node.bitmap, (*children[:index], new_child, *children[index + 1 :]))
 
 
-def _build(leaves: list[_Leaf], shift: int) -> _Node:
-    """The trie of ``leaves`` (distinct keys) below ``shift``, as repeated sets would give."""
-    if len(leaves) == 1:
-        return leaves[0]
-    first = leaves[0][0]
-    if shift >= _HASH_BITS:
-        return _Collision(first, tuple(leaves))
-    groups: dict[int, list[_Leaf]] = {}
-    for leaf in leaves:
-        index = (leaf[0] >> shift) & _MASK
-        group = groups.get(index)
-        if group is None:
-            groups[index] = [leaf]
-        else:
-            group.append(leaf)
-    if len(groups) == 1 and all(leaf[0] == first for leaf in leaves):
-        return _Collision(first, tuple(leaves))
-    bitmap = 0
-    children: list[_Node] = []
-    deeper = shift + _BITS
-    for index in sorted(groups):
-        bitmap |= 1 << index
-        group = groups[index]
-        children.append(group[0] if len(group) == 1 else _build(group, deeper))
-    return _Branch(bitmap, tuple(children))
-
-
 def _walk(node: _Node | None) -> Iterator[_Leaf]:
     if node is None:
         return
@@ -195,29 +178,39 @@ def _walk(node: _Node | None) -> Iterator[_Leaf]:
 class PMap(Generic[K, V]):
     """An immutable mapping with cheap modified copies (see the module docstring)."""
 
-    __slots__ = ("_root", "_size")
+    __slots__ = ("_base", "_root", "_size")
 
-    def __init__(self, _root: _Node | None = None, _size: int = 0) -> None:
-        self._root = _root
+    def __init__(
+        self, _root: _Node | None = None, _size: int = 0, _base: dict[K, V] | None = None
+    ) -> None:
+        self._root = _root  # the trie: every item, or the changes since a bulk build
         self._size = _size
+        self._base = _base  # the items of a bulk build; never mutated once here
 
     @classmethod
     def from_items(cls, items: Iterable[tuple[K, V]]) -> PMap[K, V]:
-        """A map of ``items`` (a later duplicate key wins), built in one pass."""
-        unique = dict(items)
-        if not unique:
-            return cls()
-        leaves: list[_Leaf] = list(zip(map(hash, unique), unique, unique.values(), strict=True))
-        return cls(_build(leaves, 0), len(leaves))
+        """A map of ``items`` (a later duplicate key wins), built in one pass: O(n)."""
+        base = dict(items)
+        return cls(None, len(base), base) if base else cls()
+
+    def _lookup(self, key: object) -> object:
+        """The value of ``key``, or ``_MISSING``."""
+        root = self._root
+        if root is not None:
+            value = _find(root, _hash(key), key)
+            if value is not _MISSING:
+                return _MISSING if value is _DELETED else value
+        base = cast("dict[object, object] | None", self._base)
+        return _MISSING if base is None else base.get(key, _MISSING)
 
     def __len__(self) -> int:
         return self._size
 
     def __contains__(self, key: object) -> bool:
-        return self._root is not None and _find(self._root, _hash(key), key) is not _MISSING
+        return self._lookup(key) is not _MISSING
 
     def __getitem__(self, key: K) -> V:
-        value = _MISSING if self._root is None else _find(self._root, _hash(key), key)
+        value = self._lookup(key)
         if value is _MISSING:
             raise KeyError(key)
         return cast(V, value)
@@ -227,38 +220,52 @@ class PMap(Generic[K, V]):
     @overload
     def get(self, key: K, default: D) -> V | D: ...
     def get(self, key: K, default: object = None) -> object:
-        value = _MISSING if self._root is None else _find(self._root, _hash(key), key)
+        value = self._lookup(key)
         return default if value is _MISSING else value
 
     def set(self, key: K, value: V) -> PMap[K, V]:
         """A map with ``key`` bound to ``value``; this one is unchanged."""
+        added = self._lookup(key) is _MISSING
         root = self._root if self._root is not None else _EMPTY_BRANCH
-        new_root, added = _assoc(root, 0, (_hash(key), key, value))
-        return PMap(new_root, self._size + added)
+        new_root, _ = _assoc(root, 0, (_hash(key), key, value))
+        return PMap(new_root, self._size + added, self._base)
 
     def delete(self, key: K) -> PMap[K, V]:
         """A map without ``key`` (``KeyError`` when it is absent); this one is unchanged."""
-        if self._root is None:
+        if self._lookup(key) is _MISSING:
             raise KeyError(key)
-        new_root = _dissoc(self._root, 0, _hash(key), key)
-        if new_root is self._root:
-            raise KeyError(key)
-        return PMap(new_root, self._size - 1)
+        h = _hash(key)
+        root = self._root if self._root is not None else _EMPTY_BRANCH
+        new_root: _Node | None
+        if self._base is not None and key in self._base:  # hide the bulk-built item
+            new_root = _assoc(root, 0, (h, key, _DELETED))[0]
+        else:  # the key is only in the trie
+            new_root = _dissoc(root, 0, h, key)
+        return PMap(new_root, self._size - 1, self._base)
+
+    def _leaves(self) -> Iterator[tuple[object, object]]:
+        root = self._root
+        for leaf in _walk(root):
+            if leaf[2] is not _DELETED:
+                yield leaf[1], leaf[2]
+        if self._base is not None:
+            for key, value in self._base.items():
+                if root is None or _find(root, _hash(key), key) is _MISSING:
+                    yield key, value
 
     def __iter__(self) -> Iterator[K]:
-        for leaf in _walk(self._root):
-            yield cast(K, leaf[1])
+        for key, _ in self._leaves():
+            yield cast(K, key)
 
     def keys(self) -> Iterator[K]:
         return iter(self)
 
     def values(self) -> Iterator[V]:
-        for leaf in _walk(self._root):
-            yield cast(V, leaf[2])
+        for _, value in self._leaves():
+            yield cast(V, value)
 
     def items(self) -> Iterator[tuple[K, V]]:
-        for leaf in _walk(self._root):
-            yield cast(K, leaf[1]), cast(V, leaf[2])
+        return cast(Iterator[tuple[K, V]], self._leaves())
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, PMap):
