@@ -7,7 +7,8 @@ hypothesis without shrinking; a failure does not stop the run: failures are grou
 what broke, counted, and the first input of each group is written to --failures DIR.
 
 Usage: python bench/bench_fuzz.py [--quick] [--count N] [--only NAME ...] [--seed S]
-(--quick: 300 inputs per parser; default 100000).
+(--quick: 300 inputs per parser; default 100000). Times per input are CPU times of
+this process (the property's limit); the wall-clock maximum is shown beside them.
 """
 
 from __future__ import annotations
@@ -23,7 +24,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "test"))
 
-from fuzz.harness import Target, Workspace, check  # noqa: E402 (after the sys.path line)
+from fuzz.harness import (  # noqa: E402 (after the sys.path line)
+    Outcome,
+    Target,
+    Workspace,
+    check_twice_if_slow,
+)
 from fuzz.strategies import FuzzCase  # noqa: E402 (after the sys.path line)
 from hypothesis import HealthCheck, Phase, given, seed, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
@@ -39,19 +45,23 @@ class Tally:
 
     count: int = 0
     seconds: float = 0.0
-    slowest: float = 0.0
+    slowest: float = 0.0  # s of CPU time
     slowest_how: str = ""
+    slowest_wall: float = 0.0
     errors: int = 0  # inputs rejected with the layer's error (the property held)
     failures: dict[str, list[FuzzCase]] = field(default_factory=dict)
 
-    def add(self, case: FuzzCase, outcome_seconds: float, error: bool, problem: str | None) -> None:
+    def add(self, case: FuzzCase, outcome: Outcome) -> None:
         self.count += 1
-        self.seconds += outcome_seconds
-        if outcome_seconds > self.slowest:
-            self.slowest, self.slowest_how = outcome_seconds, case.how
-        self.errors += bool(error) and problem is None
+        self.seconds += outcome.seconds
+        if outcome.seconds > self.slowest:
+            self.slowest, self.slowest_how = outcome.seconds, case.how
+        self.slowest_wall = max(self.slowest_wall, outcome.wall)
+        problem = outcome.problem
+        self.errors += outcome.error is not None and problem is None
         if problem is not None:
-            key = re.sub(r"\d+(\.\d+)?", "N", problem)[:160]
+            key = re.sub(r"'[^']*'|\"[^\"]*\"", "'...'", problem)
+            key = re.sub(r"\d+(\.\d+)?", "N", key)[:120]
             self.failures.setdefault(key, []).append(case)
 
 
@@ -70,8 +80,8 @@ def run(target: Target, workspace: Workspace, count: int, run_seed: int) -> tupl
     @given(st.data())
     def body(data: st.DataObject) -> None:
         case = data.draw(strategy)
-        outcome = check(target, workspace, case)
-        tally.add(case, outcome.seconds, outcome.error is not None, outcome.problem)
+        outcome = check_twice_if_slow(target, workspace, case)
+        tally.add(case, outcome)
 
     started = time.perf_counter()
     body()
@@ -120,14 +130,15 @@ def main() -> int:
     print("## Parser fuzzing\n")
     print(f"{count} generated inputs per parser (seed {args.seed}); goal: 0 failures, <= 1 s each.")
     print()
-    columns = ("parser", "inputs", "inputs/s", "rejected with the layer's error", "max s/input")
-    print("| " + " | ".join((*columns, "slowest input", "failures")) + " |")
-    print("|---|---|---|---|---|---|---|")
+    columns = ("parser", "inputs", "inputs/s", "rejected with the layer's error")
+    columns += ("max CPU s/input", "max wall s/input", "slowest input", "failures")
+    print("| " + " | ".join(columns) + " |")
+    print("|---" * len(columns) + "|")
     for name, tally, wall, failed in rows:
         rate = tally.count / wall if wall else 0.0
         print(
             f"| {name} | {tally.count} | {rate:.0f} | {tally.errors} | {tally.slowest:.3f} | "
-            f"{tally.slowest_how[:50]} | {failed} |"
+            f"{tally.slowest_wall:.3f} | {tally.slowest_how[:50]} | {failed} |"
         )
     if total_failures:
         print(f"\nFailing inputs (first of each kind): {args.failures}")

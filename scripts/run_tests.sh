@@ -19,4 +19,5 @@ phase() {
 
 phase "lint (ruff, mypy)" make --no-print-directory lint
 phase "unit tests" pytest test/unit "$@"
+phase "fuzz seed sets (every parser; the long runs: --run-slow, bench/bench_fuzz.py)" pytest test/fuzz "$@"
 phase "integration tests (real nodes over DDS)" pytest test/integration "$@"

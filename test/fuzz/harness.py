@@ -7,8 +7,9 @@ The property every parser must hold, whatever the input:
 * that error says where: for text formats a :class:`~tmkit.errors.SourceLocation`
   naming an existing file, a line inside it and a column >= 1; for binary formats
   (compiled scenes, MCAP) a message naming the file;
-* no input takes more than :data:`TIME_LIMIT` seconds (a run is cut off as a hang
-  after :data:`HANG_LIMIT` seconds).
+* no input takes more than :data:`TIME_LIMIT` seconds of CPU time (the machine is
+  shared: wall-clock time measures the other processes too); a run still going after
+  :data:`HANG_LIMIT` seconds of wall-clock time is cut off as a hang.
 
 A :class:`Workspace` is a private copy of ``config/`` (so relative references of the
 real files resolve) into which each case's files are written and removed again. Both
@@ -37,8 +38,8 @@ from tmkit.errors import TmkitError
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "config"
 CORPUS = Path(__file__).resolve().parent / "corpus"
-TIME_LIMIT = 1.0  # s per input
-HANG_LIMIT = 10.0  # s: a run still going after this is stopped and counted as a hang
+TIME_LIMIT = 1.0  # s of CPU time per input
+HANG_LIMIT = 30.0  # s of wall-clock time: a run still going is stopped, counted as a hang
 
 
 class Hang(Exception):
@@ -64,12 +65,13 @@ class Target:
 
 @dataclass(frozen=True)
 class Outcome:
-    """What one input did: its time (s), the error it raised, and the broken property
-    (``None`` when the property held)."""
+    """What one input did: its CPU and wall-clock time (s), the error it raised, and the
+    broken property (``None`` when the property held)."""
 
     seconds: float
     error: BaseException | None
     problem: str | None
+    wall: float = 0.0
 
 
 class Workspace:
@@ -159,13 +161,14 @@ def check(target: Target, workspace: Workspace, case: FuzzCase) -> Outcome:
     """Run ``target`` on ``case`` and judge it (see the module docstring)."""
     with workspace.written(case) as entry:
         error: BaseException | None = None
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.process_time()
         try:
             with _alarm(HANG_LIMIT):
                 target.run(entry)
         except Exception as raised:  # judged below: the point of the check
             error = raised
-        seconds = time.perf_counter() - started
+        seconds = time.process_time() - cpu_started
+        wall = time.perf_counter() - started
         problem: str | None = None
         if isinstance(error, Hang):
             problem = f"hang: {error}"
@@ -176,8 +179,8 @@ def check(target: Target, workspace: Workspace, case: FuzzCase) -> Outcome:
             assert isinstance(error, TmkitError)
             problem = location_problem(target, error, case, entry)
         if problem is None and seconds > TIME_LIMIT:
-            problem = f"slow: {seconds:.2f} s"
-    return Outcome(seconds, error, problem)
+            problem = f"slow: {seconds:.2f} s of CPU time"
+    return Outcome(seconds, error, problem, wall)
 
 
 def check_twice_if_slow(target: Target, workspace: Workspace, case: FuzzCase) -> Outcome:

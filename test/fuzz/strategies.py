@@ -205,3 +205,36 @@ def numbers() -> st.SearchStrategy[str]:
         st.floats(allow_nan=True, allow_infinity=True).map(repr),
         st.integers(-(10**30), 10**30).map(str),
     )
+
+
+# ---------------------------------------------------------------- YAML (launch, demo, registry)
+#: YAML that parsers of YAML files get wrong: anchors and aliases (and an alias to
+#: nothing), tags (Python object tags the safe loader must refuse, binary, sets,
+#: timestamps), merge keys, complex keys, several documents, directives, tabs.
+YAML_TOKENS: tuple[str, ...] = (
+    *(": ", "- ", "? ", "{", "}", "[", "]", ",", "&a ", "*a", "*undefined", "<<: *a", "|", ">"),
+    *("!!python/object/apply:os.system [echo]", "!!python/name:os.system", "!!binary AAAA"),
+    *("!!set {a}", "!!timestamp 2001-12-14", "!!int x", "!!float y", "!!str", "!!map", "!local"),
+    *("~", "null", "true", "no", "on", "yes", "0o17", "0x1f", "1:20", "2001-12-14", "'", '"'),
+    *("---\n", "...\n", "%YAML 1.2\n", "%TAG ! tag:x,2000:\n", "\t", "  ", "#", "? [a, b]: c"),
+)
+
+
+def yaml_bombs() -> st.SearchStrategy[str]:
+    """Documents built to be expensive: deep flow and block nesting, alias fans."""
+
+    def fan(levels: int) -> str:
+        lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x]"]
+        for i in range(1, levels):
+            items = ", ".join([f"*a{i - 1}"] * 9)
+            lines.append(f"a{i}: &a{i} [{items}]")
+        return "\n".join(lines) + f"\nnodes: [*a{levels - 1}]\ndomains: *a{levels - 1}\n"
+
+    return st.one_of(
+        DEPTHS.map(lambda d: "nodes: " + nested("[", "]", "x", d) + "\n"),
+        DEPTHS.map(lambda d: "domains: " + nested("{a: ", "}", "1", d) + "\n"),
+        DEPTHS.map(lambda d: "".join(" " * i + f"k{i}:\n" for i in range(d)) + " " * d + "v\n"),
+        DEPTHS.map(lambda d: "".join(" " * (2 * i) + "- " for i in range(d)) + "x\n"),
+        st.integers(2, 9).map(fan),
+        st.sampled_from(["&a [*a]\n", "a: &a {b: *a}\n", "*a\n", "&a a: *a\n"]),
+    )

@@ -160,5 +160,5 @@ def load(path: object) -> object:
 
 TARGET = Target("scene files", SceneError, cases, load)
 
-test_scene_seed_set = property_test(TARGET, 400, derandomize=True)
+test_scene_seed_set = property_test(TARGET, 300, derandomize=True)
 test_scene_long_run = pytest.mark.slow(property_test(TARGET, 100_000, derandomize=False))

@@ -250,7 +250,8 @@ def test_deep_nesting_is_refused_quickly(tmp_path: Path) -> None:
     deep = "nodes: " + "[" * 50_000 + "]" * 50_000 + "\n"
     start = time.process_time()
     error = error_of(write(tmp_path, deep))
-    assert "nested too deeply" in error.message
+    assert "nested more than 64 levels deep" in error.message
+    assert error.location is not None and error.location.line == 1  # (fuzzing: it had none)
     assert time.process_time() - start < 2.0
     nested = "{a: " * 40 + "1" + "}" * 40
     error = error_of(graph_with(tmp_path, f"    parameters: {nested}\n"))
@@ -330,3 +331,22 @@ def test_every_node_key_is_documented_in_the_module_docstring() -> None:
     assert module.__doc__ is not None
     for key in NODE_KEYS:
         assert f"{key}:" in module.__doc__
+
+
+# Regressions found by fuzzing (test/fuzz/test_fuzz_launch.py).
+def test_aliases_cannot_multiply_inline_parameters(tmp_path: Path) -> None:
+    """A fan of aliased mappings names 9^8 parameters in 300 bytes: it took minutes."""
+    fan = ["p0: &p0 {" + ", ".join(f"k{j}: 1" for j in range(9)) + "}"]
+    fan += [f"p{i}: &p{i} {{" + ", ".join(f"k{j}: *p{i - 1}" for j in range(9)) + "}"
+            for i in range(1, 9)]  # fmt: skip
+    path = graph_with(tmp_path, "    parameters:\n" + "".join(f"      {p}\n" for p in fan))
+    start = time.process_time()
+    with pytest.raises(LaunchError, match="more than 10000 inline parameters") as info:
+        read_graph(path)
+    assert time.process_time() - start < 1.0
+    assert info.value.location is not None
+
+
+def test_an_empty_graph_file_is_located(tmp_path: Path) -> None:
+    error = error_of(write(tmp_path, "# nothing here\n"))
+    assert "empty" in error.message and error.location is not None

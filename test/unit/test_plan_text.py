@@ -151,8 +151,20 @@ def test_unreadable_files_give_plan_errors(tmp_path: Path) -> None:
         read_plan(tmp_path / "missing.tmp")
     binary = tmp_path / "binary.tmp"
     binary.write_bytes(b"m a\np 1\n\xff\xfe")
-    with pytest.raises(PlanError, match=r"binary.tmp:3: the plan file is not UTF-8"):
+    with pytest.raises(PlanError, match=r"binary.tmp:3:1: byte 0xff is not UTF-8") as info:
         read_plan(binary)
+    assert info.value.location is not None  # (fuzzing: the line was only in the message)
+
+
+def test_line_numbers_count_newlines_only() -> None:
+    """Regression (fuzzing): a form feed or U+2028 inside a line started a new line, so
+    errors named a line the file's editor does not show."""
+    with pytest.raises(PlanError) as info:
+        parse_plan("m a\x0cb\np 1 2\u2028\nq\n")
+    location = info.value.location
+    assert location is not None and (location.line, location.column) == (3, 1)
+    plan = parse_plan("m a\x0cb\np 1 2\r\n")
+    assert plan.start is not None and plan.start.variables == ("a", "b")
 
 
 @settings(max_examples=500, deadline=None)

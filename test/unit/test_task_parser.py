@@ -296,3 +296,33 @@ def test_a_problem_file_given_as_domain_is_recognized() -> None:
     error = _error("(define (problem p) (:domain d) (:goal (and)))", "swapped.pddl")
     assert "this looks like a problem file" in str(error)
     assert str(error).startswith("swapped.pddl:1:9:")
+
+
+# Regressions found by fuzzing (test/fuzz/test_fuzz_pddl.py).
+@pytest.mark.parametrize(
+    "formula",
+    ["(and " * 3000 + "(p)" + ")" * 3000, "(not " * 3000 + "(p)" + ")" * 3000],
+)
+def test_nesting_deeper_than_the_limit_is_a_located_error(formula: str) -> None:
+    """These raised a raw RecursionError in the formula parser."""
+    from tmkit.task.sexpr import MAX_DEPTH
+
+    text = "(define (domain d) (:predicates (p))\n (:action a :parameters ()"
+    text += f" :precondition {formula}))"
+    error = _error(text)
+    assert f"nested more than {MAX_DEPTH} levels" in error.message
+    assert error.location is not None and error.location.line == 2
+
+
+def test_files_that_are_not_utf8_or_hold_nothing_are_located(tmp_path: Path) -> None:
+    """These errors named the file only ("cannot read: 'utf-8' codec...", "empty file")."""
+    path = tmp_path / "d.pddl"
+    path.write_bytes(b"(define (domain d)\n  (:predicates (caf\xe9)))\n")
+    with pytest.raises(PddlError, match="byte 0xe9 is not UTF-8") as info:
+        parse_domain_file(path)
+    assert info.value.location is not None
+    assert (info.value.location.line, info.value.location.column) == (2, 20)
+    path.write_text("; only a comment\n")
+    with pytest.raises(PddlError, match="holds no PDDL") as info:
+        parse_domain_file(path)
+    assert info.value.location is not None and info.value.location.file == str(path)

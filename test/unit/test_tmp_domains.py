@@ -117,3 +117,27 @@ def test_unregistered_names_are_errors(sussman) -> None:
     assert "c-aside" in str(caught.value)
     with pytest.raises(TmpError, match="has no goal scene 'pyramid'"):
         sussman.problem(goal_scene="pyramid")
+
+
+# Regressions found by fuzzing (test/fuzz/test_fuzz_registry.py).
+def test_a_path_too_long_for_the_system_is_a_located_error(tmp_path: Path) -> None:
+    """This raised a raw OSError (file name too long)."""
+    path = tmp_path / "r.yaml"
+    path.write_text(
+        "domains:\n  d: {scene_files: [" + "a" * 5000 + "], pddl: r.yaml, semantics: r.yaml}\n"
+    )
+    with pytest.raises(TmpError, match="no such file") as info:
+        read_registry(path)
+    assert info.value.location is not None and info.value.location.line == 2
+
+
+def test_an_empty_or_deeply_nested_registry_is_located(tmp_path: Path) -> None:
+    path = tmp_path / "r.yaml"
+    path.write_text("\n")
+    with pytest.raises(TmpError, match="empty") as info:
+        read_registry(path)
+    assert info.value.location is not None
+    path.write_text("domains: " + "{a: " * 3000 + "}" * 3000 + "\n")
+    with pytest.raises(TmpError, match="nested more than") as info:
+        read_registry(path)
+    assert info.value.location is not None

@@ -2,7 +2,9 @@
 
 A demo names the graph file to launch, inline parameters for its nodes (``{out}`` in a
 string value is replaced by the demo's output directory), the stages to run in order,
-and the planning request (domain, problem) for the stages that plan. Example::
+and the planning request (domain, problem) for the stages that plan. Inline parameters
+follow the graph file's rules (nested mappings become dotted names, lists become
+arrays of one type). Errors name file, line and column. Example::
 
     description: Set the table
     graph: ../graphs/default.yaml
@@ -14,14 +16,24 @@ and the planning request (domain, problem) for the stages that plan. Example::
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from tmkit.errors import TmkitError, one_of
+from tmkit.errors import TmkitError, location_in_text, one_of
+from tmkit.launch.errors import LaunchError
+from tmkit.launch.params import inline_parameters
+from tmkit.launch.yaml_nodes import (
+    YamlDocument,
+    as_scalar,
+    as_str,
+    as_str_list,
+    fields,
+    mapping_items,
+    read_yaml,
+)
 
 #: Every stage a demo may list, in the order they make sense.
 STAGES = ("scene", "plan", "execute", "render")
@@ -67,8 +79,8 @@ class DemoSpec:
         def fill(value: Any) -> Any:
             if isinstance(value, str):
                 return value.replace("{out}", str(out))
-            if isinstance(value, list):
-                return [fill(v) for v in value]
+            if isinstance(value, tuple | list):
+                return tuple(fill(v) for v in value)
             return value
 
         return {
@@ -81,90 +93,82 @@ def available_demos(directory: Path) -> list[str]:
     return sorted(p.stem for p in directory.glob("*.yaml"))
 
 
-def _expect(condition: bool, path: Path, what: str, expected: str) -> None:
-    if not condition:
-        raise DemoError(f"{path}: {what}", expected=expected)
-
-
 def read_demo(directory: Path, name: str) -> DemoSpec:
-    """The demo ``name`` from ``directory/NAME.yaml``."""
+    """The demo ``name`` from ``directory/NAME.yaml``; a :class:`DemoError` naming file,
+    line and column for a malformed description."""
     path = directory / f"{name}.yaml"
     if not path.is_file():
         raise DemoError(
             f"there is no demo named '{name}'", expected=one_of(available_demos(directory))
         )
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as error:
-        raise DemoError(f"{path}: cannot read the demo description: {error}") from None
-    _expect(isinstance(data, dict), path, "the file holds no mapping", "keys " + ", ".join(_KEYS))
-    unknown = set(data) - set(_KEYS)
-    _expect(
-        not unknown, path, f"unknown key(s): {', '.join(sorted(map(str, unknown)))}", one_of(_KEYS)
-    )
-    stages = data.get("stages", [])
-    _expect(
-        isinstance(stages, list) and all(s in STAGES for s in stages),
-        path,
-        f"'stages' must list stage names, got {stages!r}",
-        "a list of " + one_of(STAGES),
-    )
-    graph = data.get("graph")
-    _expect(
-        isinstance(graph, str),
-        path,
-        "'graph' must name a graph file",
-        "a path relative to the demo",
-    )
-    parameters = data.get("parameters", {}) or {}
-    _expect(
-        isinstance(parameters, dict) and all(isinstance(v, dict) for v in parameters.values()),
-        path,
-        "'parameters' must map node names to parameter mappings",
-        "{node: {name: value}}",
-    )
-    plan = None
-    if "plan" in data:
-        request = data["plan"]
-        _expect(
-            isinstance(request, dict) and isinstance(request.get("domain"), str),
-            path,
-            "'plan' must give at least a domain",
-            "{domain: NAME, problem: NAME}",
+        return _demo(read_yaml(path), name)
+    except LaunchError as error:
+        raise DemoError(error.message, location=error.location, expected=error.expected) from None
+
+
+def _demo(doc: YamlDocument, name: str) -> DemoSpec:
+    if doc.root is None:
+        raise LaunchError(
+            "the demo description is empty",
+            location=location_in_text(doc.path, doc.text, 0),
+            expected="a mapping with keys " + ", ".join(_KEYS),
         )
-        extra = set(request) - set(_PLAN_KEYS)
-        _expect(
-            not extra, path, f"unknown plan key(s): {', '.join(sorted(extra))}", one_of(_PLAN_KEYS)
+    f = fields(doc, doc.root, "the demo description", _KEYS)
+    stages: list[str] = []
+    for stage, node in as_str_list(doc, f["stages"], "'stages'") if "stages" in f else []:
+        if stage not in STAGES:
+            raise doc.error(node, f"unknown stage '{stage}'", expected=one_of(STAGES))
+        stages.append(stage)
+    if "graph" not in f:
+        raise doc.error(doc.root, "'graph' must name a graph file", "a path relative to the demo")
+    graph = as_str(doc, f["graph"], "'graph'")
+    parameters: dict[str, dict[str, Any]] = {}
+    if "parameters" in f and not _is_null(f["parameters"]):
+        for node_name, _, value in mapping_items(doc, f["parameters"], "'parameters'"):
+            parameters[node_name] = dict(inline_parameters(doc, value))
+    plan = _plan(doc, f["plan"]) if "plan" in f else None
+    if plan is None and {"plan", "execute"} & set(stages):
+        raise doc.error(
+            f["stages"],
+            "the stages plan/execute need a 'plan' request",
+            "a 'plan: {domain: ...}' entry",
         )
-        plan = PlanRequest(
-            domain=request["domain"],
-            problem=str(request.get("problem", "")),
-            goal_scene=str(request.get("goal_scene", "")),
-            timeout=_positive(request, "timeout", 600.0, path),
-        )
-    _expect(
-        plan is not None or not {"plan", "execute"} & set(stages),
-        path,
-        "the stages plan/execute need a 'plan' request",
-        "a 'plan: {domain: ...}' entry",
-    )
     return DemoSpec(
         name=name,
-        path=path,
-        description=str(data.get("description", name)),
-        graph=(path.parent / graph).resolve(),
+        path=doc.path,
+        description=as_str(doc, f["description"], "'description'") if "description" in f else name,
+        graph=(doc.path.parent / graph).resolve(),
         stages=tuple(stages),
-        parameters={str(k): dict(v) for k, v in parameters.items()},
+        parameters=parameters,
         plan=plan,
-        up_timeout=_positive(data, "up_timeout", 120.0, path),
-        placement_tolerance=_positive(data, "placement_tolerance", 0.01, path),
+        up_timeout=_positive(doc, f, "up_timeout", 120.0),
+        placement_tolerance=_positive(doc, f, "placement_tolerance", 0.01),
     )
 
 
-def _positive(data: dict[str, Any], key: str, default: float, path: Path) -> float:
-    value = data.get(key, default)
-    ok = isinstance(value, int | float) and not isinstance(value, bool)
-    _expect(
-        ok and math.isfinite(value) and value > 0, path, f"'{key}' is {value!r}", "a number above 0"
+def _plan(doc: YamlDocument, node: yaml.Node) -> PlanRequest:
+    f = fields(doc, node, "'plan'", _PLAN_KEYS, required=("domain",))
+
+    def text(key: str) -> str:
+        return str(as_scalar(doc, f[key], f"'{key}'")) if key in f else ""
+
+    return PlanRequest(
+        domain=as_str(doc, f["domain"], "'domain'"),
+        problem=text("problem"),
+        goal_scene=text("goal_scene"),
+        timeout=_positive(doc, f, "timeout", 600.0),
     )
+
+
+def _is_null(node: yaml.Node) -> bool:
+    return isinstance(node, yaml.ScalarNode) and node.tag == "tag:yaml.org,2002:null"
+
+
+def _positive(doc: YamlDocument, f: dict[str, yaml.Node], key: str, default: float) -> float:
+    if key not in f:
+        return default
+    value = as_scalar(doc, f[key], f"'{key}'")
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+        raise doc.error(f[key], f"'{key}' is {f[key].value!r}", expected="a number above 0")
     return float(value)

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import yaml
 
-from tmkit.errors import one_of
+from tmkit.errors import location_in_text, one_of
 from tmkit.launch.errors import LaunchError
 from tmkit.launch.graph import (
     EndpointCheck,
@@ -86,7 +86,9 @@ def read_graph(path: Path) -> GraphSpec:
 def parse_graph_document(doc: YamlDocument) -> GraphSpec:
     if doc.root is None:
         raise LaunchError(
-            f"{doc.path}: the graph file is empty", expected="a mapping with a 'nodes' list"
+            "the graph file is empty",
+            location=location_in_text(doc.path, doc.text, 0),
+            expected="a mapping with a 'nodes' list",
         )
     top = fields(doc, doc.root, "the graph file", GRAPH_KEYS, required=("nodes",))
     env = _env(doc, top["env"], "the graph's env") if "env" in top else ()

@@ -23,23 +23,38 @@ _PARAM_TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 #: Nesting deeper than this in inline parameters is refused (a ROS parameter name with
 #: more parts than this is not a real use; the bound keeps hostile files cheap).
 MAX_PARAM_DEPTH = 16
+#: More mappings and values than this in one node's inline parameters are refused: YAML
+#: aliases share nodes, so a small file can name billions of them (a "billion laughs").
+MAX_PARAM_ENTRIES = 10_000
 _PARAM_FILE_SHAPE = "a mapping like  node_name: {ros__parameters: {name: value}}"
 
 
 def inline_parameters(doc: YamlDocument, node: yaml.Node) -> tuple[tuple[str, ParamValue], ...]:
     """The ``parameters:`` mapping of a node entry, flattened to dotted names."""
     found: list[tuple[str, ParamValue]] = []
-    _flatten(doc, node, "", found, 0)
+    _flatten(doc, node, "", found, 0, [0])
     return tuple(found)
 
 
 def _flatten(
-    doc: YamlDocument, node: yaml.Node, prefix: str, out: list[tuple[str, ParamValue]], depth: int
+    doc: YamlDocument,
+    node: yaml.Node,
+    prefix: str,
+    out: list[tuple[str, ParamValue]],
+    depth: int,
+    entries: list[int],  # how many entries were read so far (one counter for the whole walk)
 ) -> None:
     what = f"parameter '{prefix}'" if prefix else "parameters"
     if depth > MAX_PARAM_DEPTH:
         raise doc.error(node, f"{what} nested more than {MAX_PARAM_DEPTH} levels deep")
     for key, key_node, value_node in mapping_items(doc, node, what):
+        entries[0] += 1
+        if entries[0] > MAX_PARAM_ENTRIES:
+            raise doc.error(
+                key_node,
+                f"more than {MAX_PARAM_ENTRIES} inline parameters (through aliases?)",
+                expected="a parameter file for large parameter sets",
+            )
         if not all(_PARAM_TOKEN.fullmatch(part) for part in key.split(".")):
             raise doc.error(
                 key_node,
@@ -48,7 +63,7 @@ def _flatten(
             )
         name = f"{prefix}.{key}" if prefix else key
         if isinstance(value_node, yaml.MappingNode):
-            _flatten(doc, value_node, name, out, depth + 1)
+            _flatten(doc, value_node, name, out, depth + 1, entries)
         elif isinstance(value_node, yaml.SequenceNode):
             out.append((name, _array(doc, value_node, name)))
         else:

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from tmkit import __version__
-from tmkit.errors import SourceLocation, one_of
+from tmkit.errors import SourceLocation, location_in_text, one_of
 from tmkit.plan.errors import PlanError
 from tmkit.plan.model import (
     MotionSegment,
@@ -72,15 +72,22 @@ def _tokenize(number: int, raw: str) -> _Line:
     return _Line(number, raw, tuple(tokens), tuple(columns))
 
 
+def _lines(text: str) -> list[str]:
+    """The lines of ``text``: split at ``\n`` only (a stray form feed or Unicode line
+    separator inside a line does not start a new one, as in an editor), ``\r`` of
+    ``\r\n`` dropped."""
+    return [line.removesuffix("\r") for line in text.split("\n")]
+
+
 class _Parser:
     def __init__(self, text: str, source: str) -> None:
         self.source = source
-        self.lines = [_tokenize(n, raw) for n, raw in enumerate(text.splitlines(), start=1)]
+        self.lines = [_tokenize(n, raw) for n, raw in enumerate(_lines(text), start=1)]
         self.header: dict[str, list[str]] = {v: [] for v in HEADER_KEYS.values()}
         self._read_header(text)
 
     def _read_header(self, text: str) -> None:
-        for raw in text.splitlines():
+        for raw in _lines(text):
             stripped = raw.strip()
             if not stripped:
                 continue
@@ -218,9 +225,10 @@ def read_plan(path: str | os.PathLike[str]) -> TaskMotionPlan:
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
-        line = data[: error.start].count(b"\n") + 1
+        good = len(data[: error.start].decode("utf-8"))
         raise PlanError(
-            f"{p}:{line}: the plan file is not UTF-8 text (byte {error.start})",
+            f"byte 0x{data[error.start]:02x} is not UTF-8 text",
+            location=location_in_text(str(p), data.decode("utf-8", errors="replace"), good),
             expected="a text file",
         ) from None
     return parse_plan(text, str(p))

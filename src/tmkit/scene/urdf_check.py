@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from tmkit.errors import SourceLocation, one_of
-from tmkit.scene.errors import SceneError, location_on_line
+from tmkit.scene.errors import LineIndex, SceneError, location_on_line
 
 JOINT_TYPES = ("continuous", "fixed", "prismatic", "revolute")
 
@@ -26,12 +26,15 @@ class UrdfElements:
     file: str
     lines: dict[tuple[str, str], tuple[int, str]] = field(default_factory=dict)
     root_link: str = ""
+    _index: LineIndex | None = field(default=None, repr=False, compare=False)
 
     def location(self, text: str, kind: str, key: str) -> SourceLocation | None:
         entry = self.lines.get((kind, key))
         if entry is None:
             return None
-        return location_on_line(self.file, text, *entry)
+        if self._index is None or self._index.text is not text:
+            self._index = LineIndex(text)  # every frame gets a location: index lines once
+        return self._index.location(self.file, *entry)
 
 
 def check_urdf(file: str, text: str, content: bytes) -> UrdfElements:

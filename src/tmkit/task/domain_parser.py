@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tmkit.errors import one_of
+from tmkit.errors import location_in_text, one_of
 from tmkit.task.errors import PddlError
 from tmkit.task.formula_parser import (
     Vocabulary,
@@ -65,19 +65,35 @@ ACTION_KEYS = (":parameters", ":precondition", ":effect")
 def read_text(path: str | Path, error: type[PddlError] = PddlError) -> str:
     """The text of an input file, or a clear error naming it."""
     try:
-        return Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise error(f"{path}: cannot read: {exc}") from None
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise error(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        good = len(data[: exc.start].decode("utf-8"))
+        raise error(
+            f"byte 0x{data[exc.start]:02x} is not UTF-8 text",
+            location=location_in_text(str(path), data.decode("utf-8", errors="replace"), good),
+            expected="a UTF-8 text file",
+        ) from None
 
 
 def parse_domain_file(path: str | Path) -> Domain:
     return parse_domain(read_text(path), str(path))
 
 
-def define_body(nodes: list[Node], file: str, kind: str) -> tuple[Symbol, list[SList]]:
-    """The name and sections of the single ``(define (KIND NAME) SECTION...)`` of a file."""
+def define_body(
+    nodes: list[Node], file: str, kind: str, text: str = ""
+) -> tuple[Symbol, list[SList]]:
+    """The name and sections of the single ``(define (KIND NAME) SECTION...)`` of a file
+    (``text``: the file's text, to point at its end when it holds nothing)."""
     if not nodes:
-        raise PddlError(f"{file}: empty file", expected=f"(define ({kind} NAME) ...)")
+        raise PddlError(
+            "the file holds no PDDL (it is empty or only comments)",
+            location=location_in_text(file, text, len(text)),
+            expected=f"(define ({kind} NAME) ...)",
+        )
     if len(nodes) > 1:
         raise node_error(
             nodes[1],
@@ -129,7 +145,7 @@ def check_requirements(section: SList) -> tuple[str, ...]:
 
 
 def parse_domain(text: str, file: str) -> Domain:
-    name, sections = define_body(read_sexprs(text, file), file, "domain")
+    name, sections = define_body(read_sexprs(text, file), file, "domain", text)
     spelling: dict[str, str] = {}
     by_key: dict[str, list[SList]] = {}
     for section in sections:

@@ -182,7 +182,7 @@ def parse_goal(node: Node, vocab: Vocabulary) -> Formula:
 
 
 def parse_problem(text: str, file: str, domain: Domain) -> Problem:
-    name, sections = define_body(read_sexprs(text, file), file, "problem")
+    name, sections = define_body(read_sexprs(text, file), file, "problem", text)
     seen: dict[str, SList] = {}
     for section in sections:
         key = section.head_key() or ""

@@ -21,6 +21,9 @@ from tmkit.task.errors import FactError, PddlError, TaskError
 
 _TOKEN = re.compile(r"\(|\)|;[^\n]*|[^\s();]+")
 OPEN, CLOSE = "(", ")"
+#: The deepest nesting of parentheses a PDDL file may use (real domains use about 10;
+#: the parsers after this one recurse once per level).
+MAX_DEPTH = 64
 
 
 @dataclass(frozen=True)
@@ -79,7 +82,8 @@ Node = Symbol | SList
 def read_sexprs(text: str, file: str) -> list[Node]:
     """Every top-level s-expression of ``text`` (a file named ``file``), in order.
 
-    Raises :class:`PddlError` at an unexpected ``)`` or at a ``(`` that is never closed.
+    Raises :class:`PddlError` at an unexpected ``)``, at a ``(`` that is never closed,
+    and at a ``(`` nested more than :data:`MAX_DEPTH` levels deep.
     """
     source = Source(file, text)
     stack: list[tuple[int, list[Node]]] = []
@@ -88,6 +92,12 @@ def read_sexprs(text: str, file: str) -> list[Node]:
         token = match.group()
         start = match.start()
         if token == OPEN:
+            if len(stack) >= MAX_DEPTH:
+                raise PddlError(
+                    f"parentheses nested more than {MAX_DEPTH} levels deep",
+                    location=location_in_text(file, text, start),
+                    expected=f"at most {MAX_DEPTH} levels of parentheses",
+                )
             stack.append((start, []))
         elif token == CLOSE:
             if not stack:

@@ -33,7 +33,7 @@ from typing import Any
 
 import yaml
 
-from tmkit.errors import one_of
+from tmkit.errors import location_in_text, one_of
 from tmkit.launch.errors import LaunchError
 from tmkit.launch.yaml_nodes import (
     YamlDocument,
@@ -105,7 +105,7 @@ def _paths(doc: YamlDocument, node: yaml.Node, what: str, base: Path) -> tuple[s
     files = []
     for text, item in as_str_list(doc, node, what):
         path = Path(text) if text.startswith("package://") else (base / text)
-        if not text.startswith("package://") and not path.exists():
+        if not text.startswith("package://") and not _exists(path):
             raise doc.error(item, f"{what}: no such file '{text}' (looked in {base})")
         files.append(text if text.startswith("package://") else str(path))
     return tuple(files)
@@ -113,9 +113,17 @@ def _paths(doc: YamlDocument, node: yaml.Node, what: str, base: Path) -> tuple[s
 
 def _path(doc: YamlDocument, node: yaml.Node, what: str, base: Path) -> str:
     path = base / as_str(doc, node, what)
-    if not path.exists():
+    if not _exists(path):
         raise doc.error(node, f"{what}: no such file '{node.value}' (looked in {base})")
     return str(path)
+
+
+def _exists(path: Path) -> bool:
+    """Whether ``path`` exists; a name the system cannot look up (too long) does not."""
+    try:
+        return path.exists()
+    except (OSError, ValueError):
+        return False
 
 
 def _defaults(doc: YamlDocument, node: yaml.Node, what: str) -> dict[str, Any]:
@@ -210,7 +218,11 @@ def read_registry(path: str | Path) -> dict[str, DomainSpec]:
     try:
         doc = read_yaml(file)
         if doc.root is None:
-            raise TmpError(f"{file}: the registry is empty", expected="a 'domains' mapping")
+            raise TmpError(
+                "the registry is empty",
+                location=location_in_text(file, doc.text, 0),
+                expected="a 'domains' mapping",
+            )
         top = fields(doc, doc.root, "the registry", ("domains",), required=("domains",))
         base = file.resolve().parent
         return {
