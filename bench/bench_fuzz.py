@@ -25,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "test"))
 
 from fuzz.harness import (  # noqa: E402 (after the sys.path line)
+    TIME_LIMIT,
     Outcome,
     Target,
     Workspace,
@@ -140,6 +141,16 @@ def main() -> int:
             f"| {name} | {tally.count} | {rate:.0f} | {tally.errors} | {tally.slowest:.3f} | "
             f"{tally.slowest_wall:.3f} | {tally.slowest_how[:50]} | {failed} |"
         )
+    print()
+    print("| figure | goal | measured | met |")
+    print("|---|---|---|---|")
+    for name, tally, _, failed in rows:
+        inputs_goal = f">= {FULL_COUNT}" if count >= FULL_COUNT else "—"
+        print(f"| {name}: inputs | {inputs_goal} | {tally.count} | "
+              f"{'yes' if tally.count >= FULL_COUNT else '—'} |")  # fmt: skip
+        print(f"| {name}: failures | 0 | {failed} | {'yes' if not failed else 'NO'} |")
+        met = "yes" if tally.slowest <= TIME_LIMIT else "NO"
+        print(f"| {name}: max CPU s per input | <= {TIME_LIMIT:g} | {tally.slowest:.3f} | {met} |")
     if total_failures:
         print(f"\nFailing inputs (first of each kind): {args.failures}")
     return 1 if total_failures else 0

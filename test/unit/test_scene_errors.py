@@ -6,6 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tmkit.scene.compose import load_scene
 from tmkit.scene.errors import SceneError
@@ -349,3 +351,44 @@ def test_values_must_be_finite(tmp_path: Path) -> None:
         tmp_path, "def big 1e300 * 1e300;\nframe a { translation [big, 0, 0]; }\n"
     )
     check(error, path, 2, 23, "not a finite number", "[x, y, z] in m (finite)", "[big, 0, 0]")
+
+
+def _location_by_scanning(
+    file: str, text: str, line: int, needle: str, column: int | None, after: str
+) -> object:
+    """The old location_on_line (it scanned the text from its start every call)."""
+    from tmkit.errors import location_in_text
+
+    offset = 0
+    for _ in range(max(0, line - 1)):
+        found = text.find("\n", offset)
+        if found < 0:
+            break
+        offset = found + 1
+    end = text.find("\n", offset)
+    line_text = text[offset : end if end >= 0 else len(text)]
+    if column is not None:
+        start = max(0, column - 1)
+    else:
+        found = line_text.find(after + needle) if needle else -1
+        start = found + len(after) if found >= 0 else 0
+    return location_in_text(file, text, offset + start, max(1, len(needle)))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    text=st.text(alphabet='ab "=\n\r<>', max_size=60),
+    line=st.integers(-1, 12),
+    needle=st.sampled_from(["", "a", '"b"', "<a"]),
+    column=st.none() | st.integers(-1, 30),
+    after=st.sampled_from(["", "a=", " "]),
+)
+def test_a_line_index_places_locations_as_scanning_did(
+    text: str, line: int, needle: str, column: int | None, after: str
+) -> None:
+    """The URDF importer places every frame through a LineIndex (fuzzing found the
+    scan from the start per element quadratic); it must place them where scanning did."""
+    from tmkit.scene.errors import LineIndex
+
+    expected = _location_by_scanning("f", text, line, needle, column, after)
+    assert LineIndex(text).location("f", line, needle, column, after) == expected
