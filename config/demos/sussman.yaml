@@ -4,6 +4,8 @@ description: The Sussman anomaly on the Baxter, planned and executed in simulati
 graph: ../graphs/default.yaml
 parameters:
   recorder: {output: "{out}/recording.mcap"}
-  scene: {scene_files: [config/domains/sussman/sussman-start.robray]}
+  scene:
+    scene_files: [config/domains/sussman/sussman-start.robray]
+    state_file: "{out}/scene_state.json"
 stages: [scene, plan, execute, render]
 plan: {domain: sussman, problem: sussman, timeout: 300}

@@ -43,6 +43,10 @@ nodes:
     package: tmkit_sim
     executable: sim_node
     param_files: [../sim_node.yaml]
+    # Each step waits (up to 1 s) for the controller's answer to the last joint state:
+    # on a busy machine the simulation slows down rather than the robot falling behind
+    # its trajectory (see config/sim_node.yaml).
+    parameters: {command_sync_timeout: 1.0}
     ready:
       services: [/sim/reset]
       topics: [/joint_states]
@@ -50,11 +54,16 @@ nodes:
     required: true
 
   # The 1 kHz controller: executes plans (/control/execute) and joint trajectories
-  # (/control/follow_joint_trajectory) with the QP correction layer.
+  # (/control/follow_joint_trajectory) with the QP correction layer. On the simulation's
+  # clock (/clock), as controllers of a simulated robot are: it ticks on each joint state
+  # (1 kHz of simulated time), so a simulation that falls behind the wall clock on a
+  # loaded machine slows the trajectories with it instead of leaving them behind. On
+  # the real robot (no /clock) it runs its own 1 kHz loop on the monotonic clock.
   - name: control
     package: tmkit_control
     executable: control_node
     param_files: [../control_node.yaml]
+    parameters: {use_sim_time: true}
     ready:
       actions: [/control/execute, /control/follow_joint_trajectory]
       timeout: 120.0

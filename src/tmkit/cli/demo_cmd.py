@@ -22,7 +22,7 @@ from typing import Any
 from tmkit.cli.demo_stages import STAGES, DemoRun, StageError, say
 from tmkit.errors import TmkitError
 
-DEFAULT_DEMO = "sussman"
+DEFAULT_DEMO = "table"
 #: Stages that run after the graph has stopped (they read its finished recording).
 AFTER_GRAPH = ("render",)
 
