@@ -33,7 +33,7 @@ def test_errors_are_distances_and_angles_worst_first() -> None:
     assert result[0].angle_error == pytest.approx(0.1)
     assert result[1].position_error == pytest.approx(0.001)
     assert result[1].angle_error == pytest.approx(0.0, abs=1e-6)
-    assert "glass: 5.0 mm, 5.7 deg" == result[0].describe()
+    assert result[0].describe() == "glass: 5.0 mm, 5.7 deg"
 
 
 @pytest.mark.parametrize("angle", [0.0, 0.5, 1.5, 3.0])
