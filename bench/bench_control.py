@@ -1,6 +1,7 @@
 """Figures of the control node against the MuJoCo simulation (Baxter, config/scenes/baxter).
 
-    source scripts/env.sh && python bench/bench_control.py [--seconds 60]
+    source scripts/env.sh && python bench/bench_control.py [--seconds 60] [--seeds 10]
+    source scripts/env.sh && python bench/bench_control.py --quick   # 5 s runs, 2 seeds
 
 Starts the scene node, the simulation (paced to the wall clock) and the control node
 (its 1 kHz loop on the wall clock) as processes, brings the arms to the neutral pose,
@@ -20,7 +21,20 @@ Prints ``figure | goal | measured`` rows:
   and in a second run with the controller on the simulation's time (the robot is only
   tracked as planned on the wall clock when the simulation keeps the wall clock's pace:
   on a loaded machine it may not; on sim time it always does);
-* the simulation's real-time factor in each run.
+* the simulation's real-time factor in each run;
+* plan execution end to end, over ``--seeds`` runs of the whole default graph (recorder,
+  scene, simulation in lockstep, controller on its time, planner): each run starts the
+  objects up to ``--random-offset`` m (x and y, uniform, by the run's seed) from where
+  the scene believes them, plans the Sussman anomaly through /planner/plan (the same
+  seed for the motion planners) and executes it through /control/execute. A run
+  succeeds when the execution does and every object ends within 1 cm of where the plan
+  puts it; the placement error of each object is its true final position
+  (/sim/object_poses) against the plan's, median and max over the runs, horizontally
+  (how well it was put) and in space (with its height: the blocks semantics release a
+  block 2 mm over its support, so a stack's top block rests ~6 mm under the plan's
+  pose); the real-time
+  factor is simulated over wall time while executing, with the controller answering
+  every joint state (the lockstep handshake), i.e. with the nodes in the loop.
 
 The machine is shared (two cores): expect noise, and outliers from other jobs.
 """
@@ -28,9 +42,12 @@ The machine is shared (two cores): expect noise, and outliers from other jobs.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -48,7 +65,19 @@ from support.control_rig import (  # noqa: E402 (after the sys.path line)
     go_neutral,
     start_rig,
 )
+from support.e2e_graph import (  # noqa: E402
+    SUSSMAN_START,
+    GraphProbe,
+    latest_poses,
+    lockstep_parameters,
+    plan_and_execute,
+    plan_final_positions,
+    running_graph,
+)
 from support.ros import NodeProcess, exclusive_domain, ros_env  # noqa: E402
+
+#: An object farther than this from where the plan puts it fails the run, m.
+GOAL_TOLERANCE_M = 0.01
 
 #: Waypoints (offsets from the neutral pose, rad, per arm joint) the plans go through.
 OFFSETS = (
@@ -210,19 +239,189 @@ def figures(wall: Run, sim: Run, seconds: float) -> list[tuple[str, str, str]]:
     return rows
 
 
+@dataclass
+class SeedRun:
+    """One plan-and-execute run of the graph: its seed, whether it succeeded (and why
+    not), each object's placement error (m: in space, horizontally, and its height
+    over the plan's), the simulated and wall seconds of the execution, and the
+    execution's largest tracking errors (rad, m)."""
+
+    seed: int
+    failure: str
+    placement: dict[str, float]
+    horizontal: dict[str, float]
+    height: dict[str, float]
+    sim_s: float
+    wall_s: float
+    max_tracking: float
+    max_workspace: float
+
+
+@contextlib.contextmanager
+def environment(values: dict[str, str]) -> Iterator[None]:
+    """``values`` in this process's environment while the block runs (the launcher's
+    probe joins the environment's ROS domain)."""
+    saved = {key: os.environ.get(key) for key in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def execution_run(seed: int, random_offset: float, cache: Path) -> SeedRun:
+    """The Sussman anomaly planned and executed in the lockstep graph, objects offset
+    by up to ``random_offset`` m drawn with ``seed``."""
+    import rclpy
+    from rclpy.context import Context
+    from tf2_msgs.msg import TFMessage
+
+    out = Path(tempfile.mkdtemp(prefix=f"bench-execution-{seed}-"))
+    sim = {"random_offset": random_offset, "seed": seed}
+    parameters = lockstep_parameters(out / "recording.mcap", [SUSSMAN_START], cache, sim=sim)
+    with exclusive_domain() as domain, environment(ros_env(domain)):
+        context = Context()
+        rclpy.init(context=context, domain_id=domain)
+        probe = GraphProbe(context)
+        try:
+            with running_graph(os.environ, out / "logs", parameters) as session:
+                poses = probe.subscribe(TFMessage, "/sim/object_poses")
+                run = plan_and_execute(probe, context, domain="sussman", seed=seed + 1)
+                session.check()
+                final = latest_poses(poses[-5:])
+        finally:
+            probe.close()
+            context.try_shutdown()
+    if run.plan.error_code != 0:
+        failure = f"planning failed ({run.plan.error_code}): {run.plan.error_message}"
+        return SeedRun(seed, failure, {}, {}, {}, 0.0, 0.0, 0.0, 0.0)
+    planned = plan_final_positions(run.plan.plan_text, [SUSSMAN_START])
+    placement = {n: float(np.linalg.norm(final[n][:3] - p)) for n, p in planned.items()}
+    horizontal = {n: float(np.linalg.norm(final[n][:2] - p[:2])) for n, p in planned.items()}
+    height = {n: float(final[n][2] - p[2]) for n, p in planned.items()}
+    result = run.execution
+    failure = "" if result.error_code == 0 else f"code {result.error_code}: {result.error_string}"
+    far = [n for n, e in placement.items() if e > GOAL_TOLERANCE_M]
+    if not failure and far:
+        failure = "off the goal: " + ", ".join(f"{n} {placement[n] * 1e3:.1f} mm" for n in far)
+    return SeedRun(
+        seed,
+        failure,
+        placement,
+        horizontal,
+        height,
+        run.sim_steps * 1e-3,
+        run.wall_s,
+        result.max_tracking_error,
+        result.max_workspace_error,
+    )
+
+
+def execution_figures(runs: list[SeedRun], random_offset: float) -> list[tuple[str, str, str]]:
+    ok = [r for r in runs if not r.failure]
+    failures = "; ".join(f"seed {r.seed}: {r.failure}" for r in runs if r.failure)
+    rows = [
+        (
+            f"Sussman plans executed (lockstep, objects ±{random_offset * 100:g} cm)",
+            f"{len(runs)} of {len(runs)}",
+            f"{len(ok)} of {len(runs)}" + (f" ({failures})" if failures else ""),
+        )
+    ]
+    names = sorted({n for r in runs for n in r.placement})
+
+    def spread(values: list[float]) -> str:
+        return (
+            f"median {np.median(values) * 1e3:.2f} mm, max {max(values) * 1e3:.2f} mm "
+            f"({len(values)} runs)"
+        )
+
+    for name in names:
+        placed = [r for r in runs if name in r.placement]
+        heights = [r.height[name] for r in placed]
+        rows += [
+            (
+                f"placement error of {name}, horizontal",
+                "≤ 5 mm",
+                spread([r.horizontal[name] for r in placed]),
+            ),
+            (
+                f"placement error of {name}, in space",
+                "≤ 10 mm",
+                spread([r.placement[name] for r in placed]),
+            ),
+            (
+                f"height of {name} over the plan's",
+                "-",
+                f"median {np.median(heights) * 1e3:+.2f} mm (the semantics release a block "
+                "2 mm over its support: CLEARANCE)",
+            ),
+        ]
+    timed = [r for r in runs if r.wall_s > 0.0]
+    if timed:
+        factors = [r.sim_s / r.wall_s for r in timed]
+        rows += [
+            (
+                "simulation real-time factor, lockstep with the nodes in the loop",
+                "≥ 10×",
+                f"{np.median(factors):.2f}× (min {min(factors):.2f}, max {max(factors):.2f}; "
+                f"{np.median([r.sim_s for r in timed]):.1f} s simulated per run)",
+            ),
+            (
+                "execution wall time per run",
+                "-",
+                f"median {np.median([r.wall_s for r in timed]):.1f} s",
+            ),
+            (
+                "joint tracking max while executing (lockstep)",
+                "-",
+                f"median {np.median([r.max_tracking for r in timed]) * 1e3:.2f} mrad, "
+                f"max {max(r.max_tracking for r in timed) * 1e3:.2f} mrad",
+            ),
+            (
+                "end-effector workspace error max (lockstep)",
+                "-",
+                f"max {max(r.max_workspace for r in timed) * 1e3:.2f} mm",
+            ),
+        ]
+    return rows
+
+
+def print_table(rows: list[tuple[str, str, str]]) -> None:
+    width = max(len(r[0]) for r in rows)
+    goal_width = max(len(r[1]) for r in rows)
+    print(f"| {'figure':<{width}} | {'goal':<{goal_width}} | measured |")
+    print(f"|{'-' * (width + 2)}|{'-' * (goal_width + 2)}|----------|")
+    for figure, goal, measured in rows:
+        print(f"| {figure:<{width}} | {goal:<{goal_width}} | {measured} |", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--seconds", type=float, default=10.0, help="measured time (60 for the issue's figure)"
     )
+    parser.add_argument("--seeds", type=int, default=10, help="plan-and-execute runs")
+    parser.add_argument(
+        "--random-offset", type=float, default=0.01, help="object start offsets, ± m in x and y"
+    )
+    parser.add_argument("--quick", action="store_true", help="5 s loop runs and 2 seeds")
     args = parser.parse_args(argv)
+    if args.quick:
+        args.seconds, args.seeds = 5.0, 2
     rows = figures(run(args.seconds, False), run(args.seconds, True), args.seconds)
-    width = max(len(r[0]) for r in rows)
-    goal_width = max(len(r[1]) for r in rows)
-    print(f"{'figure':<{width}} | {'goal':<{goal_width}} | measured")
-    print(f"{'-' * width}-|-{'-' * goal_width}-|-{'-' * 30}")
-    for figure, goal, measured in rows:
-        print(f"{figure:<{width}} | {goal:<{goal_width}} | {measured}")
+    print_table(rows)
+    print()
+    cache = Path(tempfile.gettempdir()) / "tmkit-bench-control-cache"
+    runs = []
+    for seed in range(args.seeds):
+        runs.append(execution_run(seed, args.random_offset, cache))
+        outcome = runs[-1].failure or "ok"
+        print(f"seed {seed}: {outcome}", file=sys.stderr, flush=True)
+    print_table(execution_figures(runs, args.random_offset))
     return 0
 
 

@@ -50,6 +50,9 @@ pytestmark = pytest.mark.integration
 HANDS = ("end_effector_grasp", "left_end_effector_grasp")
 #: Largest distance of an object from where the plan leaves it, m (issue 6).
 GOAL_TOLERANCE_M = 0.01
+#: Largest horizontal distance of an object from where the plan puts it, m (the
+#: benchmark's placement goal).
+PLACEMENT_TOLERANCE_M = 0.005
 #: Largest motion of an object while it waits for its turn (a knock, a slip), m.
 IDLE_TOLERANCE_M = 0.005
 #: Largest tilt of a block from resting on a face, rad.
@@ -133,6 +136,10 @@ def check_run(executed: Executed) -> None:
     for name, position in planned.items():
         error = float(np.linalg.norm(final[name][:3] - position))
         assert error <= GOAL_TOLERANCE_M, f"{name} is {error * 1000:.1f} mm from its goal"
+        # where it was put; its height is where it rests (the plan releases a block
+        # 2 mm over its support, so a stack's top block ends ~6 mm under the plan's pose)
+        aside = float(np.linalg.norm(final[name][:2] - position[:2]))
+        assert aside <= PLACEMENT_TOLERANCE_M, f"{name} is {aside * 1000:.1f} mm aside"
         angle = tilt(final[name][3:])
         off_face = abs(angle - round(angle / (math.pi / 2)) * math.pi / 2)
         assert off_face <= TILT_TOLERANCE, f"{name} rests {math.degrees(off_face):.1f}° tilted"
