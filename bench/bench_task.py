@@ -12,13 +12,21 @@ process measures:
 * **first**: wall time from the PDDL text to the first plan (ours: parse, ground,
   invariants, encode, search; Fast Downward: compiling the task, then the driver
   process: translator and search);
-* **alt**: the mean time of an alternate plan after a forbid-operator constraint (the
-  middle step of the last plan, forbidden in its state, for the current horizon), which is
-  how the task-motion loop asks for alternates;
+* **alt**: the time of an alternate plan after a forbid-operator constraint (the middle
+  step of the last plan, forbidden in its state, for the current horizon), which is how
+  the task-motion loop asks for alternates: from adding the constraint (its encoding is
+  part of the cost) to the plan. Each problem's figure is its *worst* alternate, and the
+  goal compares it with the first plan (``alt/first``); the mean hid one slow alternate
+  among fast ones. The same ratio in process CPU time (``cpu alt/first``) is printed
+  too: the machine is shared, and CPU time is what another engineer's load disturbs
+  least;
 * **peak RSS** of the process (Fast Downward: the largest of its processes).
 
 Every plan is checked by the validator. The ratios are ours / Fast Downward. The machine
-is shared (2 cores): times are the best of ``--repeats`` runs; expect noise.
+is shared (2 cores): times are the best of ``--repeats`` runs (the first plan's, and each
+alternate's by its position in the sequence, which is the same in every run: the planner
+is deterministic); expect noise. ``--only-ours`` skips Fast Downward (the alternates'
+figures only).
 """
 
 from __future__ import annotations
@@ -84,6 +92,7 @@ def worker(spec: dict[str, object]) -> dict[str, object]:
     if planner == "smt":
         import z3  # noqa: F401  (imported before the clock starts, as a library would be)
     started = time.perf_counter()
+    started_cpu = time.process_time()
     try:
         problem = parse_problem(
             problem_text, "problem.pddl", parse_domain(domain_text, "domain.pddl")
@@ -93,6 +102,7 @@ def worker(spec: dict[str, object]) -> dict[str, object]:
     except TaskError as error:
         return {"error": str(error).splitlines()[0]}
     first = time.perf_counter() - started
+    first_cpu = time.process_time() - started_cpu
     if result.plan is None:
         return {"error": result.status.value}
     plans = [result.plan]
@@ -100,12 +110,14 @@ def worker(spec: dict[str, object]) -> dict[str, object]:
         return {"error": "invalid plan"}
     counts = result.statistics.counts()
     alternates: list[float] = []
+    alternates_cpu: list[float] = []
     alternate_error = ""
     for _ in range(int(spec["alternates"])):
         last = plans[-1]
-        session.add_constraint(forbid_step(last, len(last) // 2), Scope.HORIZON)
         begin = time.perf_counter()
+        begin_cpu = time.process_time()
         try:
+            session.add_constraint(forbid_step(last, len(last) // 2), Scope.HORIZON)
             again = session.next_plan()
         except TaskError as error:
             alternate_error = str(error).splitlines()[0]
@@ -114,13 +126,17 @@ def worker(spec: dict[str, object]) -> dict[str, object]:
             alternate_error = again.status.value
             break
         alternates.append(time.perf_counter() - begin)
+        alternates_cpu.append(time.process_time() - begin_cpu)
         if not validate(problem, again.plan).valid:
             return {"error": "invalid alternate plan"}
         plans.append(again.plan)
     session.close()
     return {
         "first": first,
+        "first_cpu": first_cpu,
         "alternates": alternates,
+        "alternates_cpu": alternates_cpu,
+        "horizons": [p.horizon for p in plans],
         "alternate_error": alternate_error,
         "length": len(plans[0]),
         "horizon": result.horizon,
@@ -166,15 +182,18 @@ def run_worker(argument: str) -> None:
 
 
 def best(runs: list[dict[str, object]]) -> dict[str, object]:
+    """The best of repeated runs: the fastest first plan, and each alternate at its best
+    over the runs that reached it (the sequence of alternates is the same in every run)."""
     good = [r for r in runs if "error" not in r]
     if not good:
         return runs[0]
     chosen = dict(min(good, key=lambda r: float(r["first"])))  # type: ignore[arg-type]
-    chosen["alternates"] = min(
-        (r["alternates"] for r in good if r["alternates"]),
-        key=lambda a: sum(a) / len(a),  # type: ignore[arg-type]
-        default=[],
-    )
+    for key in ("first_cpu",):
+        chosen[key] = min(float(r.get(key, r["first"])) for r in good)  # type: ignore[arg-type]
+    for key in ("alternates", "alternates_cpu"):
+        series = [list(r.get(key) or []) for r in good]  # type: ignore[call-overload]
+        length = max(len(a) for a in series)
+        chosen[key] = [min(a[i] for a in series if len(a) > i) for i in range(length)]
     return chosen
 
 
@@ -186,9 +205,19 @@ def first_of(run: dict[str, object]) -> float | None:
     return None if "error" in run else float(run["first"])  # type: ignore[arg-type]
 
 
-def alt_of(run: dict[str, object]) -> float | None:
-    values = run.get("alternates") or []
-    return sum(values) / len(values) if values else None  # type: ignore[arg-type]
+def alt_of(run: dict[str, object], key: str = "alternates") -> float | None:
+    """The worst (slowest) alternate of a run."""
+    values = run.get(key) or []
+    return max(values) if values else None  # type: ignore[type-var, arg-type]
+
+
+def cpu_ratio(run: dict[str, object]) -> float | None:
+    """The worst alternate over the first plan, in process CPU time."""
+    worst = alt_of(run, "alternates_cpu")
+    first = run.get("first_cpu")
+    if worst is None or first is None or float(first) <= 0:  # type: ignore[arg-type]
+        return None
+    return worst / float(first)  # type: ignore[arg-type]
 
 
 def worst_ratio(ours: float | None, theirs: float | None) -> float:
@@ -213,9 +242,15 @@ def memory(run: dict[str, object], planner: str) -> str:
     return f"{own:.0f}" if planner == "smt" else f"{max(child, 0):.0f}"
 
 
+def horizons(run: dict[str, object]) -> str:
+    """The horizon of the first plan and of each alternate: ``8→9→10``."""
+    values = run.get("horizons") or []
+    return "→".join(str(h) for h in values) if values else "—"  # type: ignore[attr-defined]
+
+
 def note(run: dict[str, object]) -> str:
     if "error" in run:
-        return str(run["error"])
+        return "" if run["error"] == "not run" else str(run["error"])
     return str(run.get("alternate_error") or "")
 
 
@@ -240,6 +275,9 @@ def main() -> int:
     )
     parser.add_argument("--repeats", type=int, default=None, help="runs per measurement (best)")
     parser.add_argument("--budget", type=float, default=None, help="time budget a plan, s")
+    parser.add_argument(
+        "--only-ours", action="store_true", help="skip Fast Downward (the alternates' figures)"
+    )
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
@@ -254,10 +292,14 @@ def main() -> int:
         ("lama", "fast-downward", "lama-first"),
         ("opt", "fast-downward", optimal),
     ]
+    if args.only_ours:
+        planners = planners[:1]
     rows = []
     started = time.perf_counter()
     for case in cases(args.quick):
-        found: dict[str, dict[str, object]] = {}
+        found: dict[str, dict[str, object]] = {
+            label: {"error": "not run"} for label in ("lama", "opt")
+        }
         for label, planner, search in planners:
             search_used = search
             if label == "opt" and case.domain == "delivery":
@@ -284,12 +326,12 @@ def main() -> int:
 
     print("## Task planning: SMT (parallel encoding) against Fast Downward\n")
     print(
-        "| problem | ground actions | plan length ours/lama/opt | ours first | ours alt "
-        "| alt/first "
+        "| problem | ground actions | plan length ours/lama/opt | ours first "
+        "| ours alt (worst) | alt/first | cpu alt/first | horizons "
         "| lama first | lama alt | opt first | opt alt | ours/lama first | ours/opt first "
         "| ours/lama alt | peak RSS MB ours/lama/opt | notes |"
     )
-    print("|" + "---|" * 15)
+    print("|" + "---|" * 17)
     for case, found in rows:
         smt, lama, opt = found["smt"], found["lama"], found["opt"]
         lengths = "/".join(str(r.get("length", "—")) for r in (smt, lama, opt))
@@ -298,11 +340,12 @@ def main() -> int:
             for label, r in (("ours", smt), ("lama", lama), ("opt", opt))
             if note(r)
         )
-        if opt.get("search") != optimal:
+        if opt.get("search", optimal) != optimal:
             notes = "; ".join(filter(None, [notes, f"opt = {opt.get('search')}"]))
         print(
             f"| {case.name} | {smt.get('actions', '—')} | {lengths} | {seconds(first_of(smt))} "
             f"| {seconds(alt_of(smt))} | {ratio(alt_of(smt), first_of(smt))} "
+            f"| {ratio(cpu_ratio(smt), 1.0)} | {horizons(smt)} "
             f"| {seconds(first_of(lama))} | {seconds(alt_of(lama))} | {seconds(first_of(opt))} "
             f"| {seconds(alt_of(opt))} | {ratio(first_of(smt), first_of(lama))} "
             f"| {ratio(first_of(smt), first_of(opt))} | {ratio(alt_of(smt), alt_of(lama))} "
@@ -313,22 +356,30 @@ def main() -> int:
     print("| figure | goal | measured | command |")
     print("|---|---|---|---|")
     command = "python bench/bench_task.py" + (" --quick" if args.quick else "")
+    command += " --only-ours" if args.only_ours else ""
     blocks = [(c, f) for c, f in rows if c.domain == "blocksworld"]
     sizes = f"blocks {blocks[0][0].name[7:]}-{blocks[-1][0].name[7:]}" if blocks else "blocks"
     for label, reference in (("FD lama-first", "lama"), (f"FD {optimal}", "opt")):
+        if args.only_ours:
+            break
         ratios = [worst_ratio(first_of(f["smt"]), first_of(f[reference])) for _, f in blocks]
         print(
             f"| time to first plan, {sizes}, ours / {label} (worst) | ≤ 1× "
             f"| {max(ratios, default=float('nan')):.2f}× | {command} |"
         )
-    alternates = [ratio(alt_of(f["smt"]), first_of(f["smt"])) for _, f in rows]
-    numeric = sorted(float(r) for r in alternates if r != "—")
-    if numeric:
-        print(
-            "| alternate plan after a forbid-operator constraint / first plan, ours (worst) "
-            f"| ≤ 0.2× | {numeric[-1]:.2f}× (median {numeric[len(numeric) // 2]:.2f}×) "
-            f"| {command} |"
-        )
+    for label, values in (
+        ("", [(worst_ratio(alt_of(f["smt"]), first_of(f["smt"])), c.name) for c, f in rows]),
+        (" in CPU time", [(cpu_ratio(f["smt"]) or float("inf"), c.name) for c, f in rows]),
+    ):
+        values.sort()
+        if values:
+            worst, name = values[-1]
+            median = values[len(values) // 2][0]
+            print(
+                "| worst alternate plan after a forbid-operator constraint / first plan"
+                f"{label}, ours (worst problem) | ≤ 0.2× | {worst:.2f}× ({name}; median "
+                f"{median:.2f}×) | {command} |"
+            )
     print(
         "| grounding TMKit's Baxter Sussman task (3 blocks, 49 cells, 4 operators) "
         f"| well under 1 s | {seconds(sussman_grounding())} | python bench/bench_task.py |"

@@ -185,56 +185,38 @@ def simulate(task: GroundTask, actions: Sequence[int]) -> list[GState]:
     return states
 
 
-def try_simulate(task: GroundTask, actions: Sequence[int]) -> list[GState] | None:
-    """The states along ``actions``, or ``None`` if one is not applicable."""
-    state = task.initial_state()
-    states = [state]
-    for index in actions:
-        after = successor(task, task.actions[index], state)
-        if after is None:
-            return None
-        state = after
-        states.append(state)
-    return states
-
-
 def eliminate_redundant(
     task: GroundTask,
     actions: Sequence[int],
     acceptable: Callable[[Sequence[int], Sequence[GState]], bool],
+    states: Sequence[GState] | None = None,
 ) -> tuple[list[int], list[GState]]:
     """Action elimination (Nakhost and Müller 2010): try to drop each action together
     with the later actions that become inapplicable without it; keep the shorter plan
     when it still reaches the goal and ``acceptable`` agrees. Returns the plan and its
-    states. Parallel plans from SAT encodings carry such detours; each one would cost
-    the task–motion loop a motion plan."""
+    states (``states``: those of ``actions``, if already simulated). Parallel plans from
+    SAT encodings carry such detours; each one would cost the task–motion loop a motion
+    plan. The states before action ``i`` do not change when it is dropped, so each try
+    simulates only the rest of the plan."""
     plan = list(actions)
+    path = list(simulate(task, plan) if states is None else states)
     i = 0
     while i < len(plan):
-        state = task.initial_state()
-        states = [state]
-        kept: list[int] = []
-        prefix_ok = True
-        for k, index in enumerate(plan):
-            if k == i:
-                continue
+        state = path[i]
+        kept = plan[:i]
+        tried = path[: i + 1]
+        for index in plan[i + 1 :]:
             after = successor(task, task.actions[index], state)
             if after is None:
-                if k < i:  # the prefix was valid before; keep the plan as it is
-                    prefix_ok = False
-                    break
                 continue  # became inapplicable without action i: drop it too
             kept.append(index)
             state = after
-            states.append(state)
-        if prefix_ok and goal_holds(task, state) and acceptable(kept, states):
-            plan = kept
+            tried.append(state)
+        if goal_holds(task, state) and acceptable(kept, tried):
+            plan, path = kept, tried
         else:
             i += 1
-    final = try_simulate(task, plan)
-    if final is None:
-        raise TaskError("internal error: action elimination broke the plan")
-    return plan, final
+    return plan, path
 
 
 def violated(
@@ -258,19 +240,34 @@ def violated(
     return not any(truths)
 
 
-def abstract_state(task: GroundTask, state: GState) -> AbstractState:
-    problem = task.problem
-    spell = problem.spell
-    true_atoms: list[tuple[str, ...]] = []
-    false_atoms: list[tuple[str, ...]] = []
-    for i, atom in enumerate(task.atoms):
-        spelled = tuple(spell(n) for n in atom)
-        (true_atoms if i in state.atoms else false_atoms).append(spelled)
+@dataclass(frozen=True)
+class Spelling:
+    """The declared spellings of a task's atoms, fluents and objects (built once per plan
+    or session, so that states are spelled without a name lookup per fact)."""
+
+    atoms: tuple[tuple[str, ...], ...]
+    all_atoms: frozenset[tuple[str, ...]]
+    fluents: tuple[tuple[str, ...], ...]
+    objects: tuple[str, ...]
+
+    @staticmethod
+    def of(task: GroundTask) -> Spelling:
+        spell = task.problem.spell
+        atoms = tuple(tuple(spell(n) for n in atom) for atom in task.atoms)
+        fluents = tuple(tuple(spell(n) for n in key) for key in task.fluents)
+        return Spelling(atoms, frozenset(atoms), fluents, tuple(spell(o) for o in task.objects))
+
+
+def abstract_state(
+    task: GroundTask, state: GState, spelling: Spelling | None = None
+) -> AbstractState:
+    names = Spelling.of(task) if spelling is None else spelling
+    true_atoms = frozenset(names.atoms[i] for i in state.atoms)
     values = {
-        tuple(spell(n) for n in key): (None if v == UNDEFINED else spell(task.objects[v]))
-        for key, v in zip(task.fluents, state.values, strict=True)
+        key: (None if v == UNDEFINED else names.objects[v])
+        for key, v in zip(names.fluents, state.values, strict=True)
     }
-    return AbstractState(frozenset(true_atoms), frozenset(false_atoms), values)
+    return AbstractState(true_atoms, names.all_atoms - true_atoms, values)
 
 
 def operator_of(task: GroundTask, index: int) -> Operator:
@@ -286,13 +283,15 @@ def make_plan(
     horizon: int,
     planner: str,
     states: Sequence[GState] | None = None,
+    spelling: Spelling | None = None,
 ) -> Plan:
     """The plan of ``actions`` (``steps[i]``: the horizon step of action ``i``); ``states``
-    are the states along it if already simulated."""
+    are the states along it if already simulated, ``spelling`` the task's names if known."""
     if states is None:
         states = simulate(task, actions)
+    names = Spelling.of(task) if spelling is None else spelling
     plan_steps = tuple(
-        PlanStep(operator_of(task, a), abstract_state(task, states[i]), steps[i])
+        PlanStep(operator_of(task, a), abstract_state(task, states[i], names), steps[i])
         for i, a in enumerate(actions)
     )
-    return Plan(plan_steps, abstract_state(task, states[-1]), horizon, planner)
+    return Plan(plan_steps, abstract_state(task, states[-1], names), horizon, planner)

@@ -5,7 +5,8 @@ where each piece goes (the base level or the goal scope of a horizon).
 
 * :func:`forbid_text`: action ``j`` is not taken at step ``t`` where the partial state
   holds, the state being what the action sees (inside a parallel step, the state after
-  the earlier actions of that step).
+  the earlier actions of that step); :func:`forbid_template` renders it once for every
+  step.
 * :func:`state_step_texts`: a state formula holds at the start of step ``t`` and, in
   the parallel encoding, before every action taken inside it.
 * :func:`forbid_sequential_plan` and :func:`forbid_sequence_text`: the linearized plan
@@ -22,7 +23,7 @@ from collections.abc import Sequence
 from tmkit.task.constraints import Occurrence
 from tmkit.task.ground_constraints import GroundForbid, GroundStateFormula
 from tmkit.task.invariants import Invariants
-from tmkit.task.smt_encoding import Encoder
+from tmkit.task.smt_encoding import Encoder, T
 from tmkit.task.smt_text import View, conj, disj, neg, state_view
 
 #: The placeholder for the state's step in :func:`invariant_template`.
@@ -30,8 +31,14 @@ TEMPLATE_STEP = "@t@"
 
 
 def forbid_text(encoder: Encoder, c: GroundForbid, t: int) -> str:
-    view: View = encoder.view_before(c.action, t)
-    parts = [encoder.action_name(c.action, t)]
+    return encoder.instantiate(forbid_template(encoder, c), t)
+
+
+def forbid_template(encoder: Encoder, c: GroundForbid) -> str:
+    """:func:`forbid_text` for any step (instantiated by :meth:`Encoder.instantiate`): a
+    forbidden operator in a complete state is rendered once, not once a step."""
+    view: View = encoder.view_before_template(c.action)
+    parts = [encoder.action_name(c.action, T)]
     parts += [encoder.render.formula(lit, view) for lit in c.literals]
     return neg(conj(parts))
 

@@ -143,27 +143,39 @@ class Encoder:
     def readout_name(self, t: int) -> str:
         return f"k{t}"
 
-    def action_name(self, j: int, t: int) -> str:
+    def action_name(self, j: int, t: int | str) -> str:
         return f"a{j}_{t}"
 
     # --- views for constraints -----------------------------------------------------------
     def view_before(self, j: int, t: int) -> View:
         """The names of the fluents as action ``j`` of step ``t`` sees them."""
+        return self._view_before(j, str(t), str(t + 1))
+
+    def view_before_template(self, j: int) -> View:
+        """:meth:`view_before` for any step: the names carry the placeholders that
+        :meth:`instantiate` replaces, so a constraint is rendered once for all steps."""
+        return self._view_before(j, T, N)
+
+    def instantiate(self, template: str, t: int) -> str:
+        """Text rendered with :meth:`view_before_template`, for step ``t``."""
+        return template.replace(T, str(t)).replace(N, str(t + 1))
+
+    def _view_before(self, j: int, now: str, after: str) -> View:
         if self.encoding == "sequential":
-            return state_view(str(t))
+            return state_view(now)
         position = self.position[j]
 
         def name(kind: str, i: int) -> str:
             writers = self._writers.get((kind, i), [])
             k = bisect_left(writers, position) - 1
             if k < 0:
-                return f"{kind}{i}_{t}"
+                return f"{kind}{i}_{now}"
             writer = writers[k]
             if writer == writers[-1]:
-                return f"{kind}{i}_{t + 1}"
-            return f"{'c' if kind == 'p' else 'v'}{i}_{t}_{self.order[writer]}"
+                return f"{kind}{i}_{after}"
+            return f"{'c' if kind == 'p' else 'v'}{i}_{now}_{self.order[writer]}"
 
-        return View(lambda i: name("p", i), lambda i: name("f", i), lambda k: f"d{k}_{t}")
+        return View(lambda i: name("p", i), lambda i: name("f", i), lambda k: f"d{k}_{now}")
 
     # --- sequential -------------------------------------------------------------------------
     def _sequential(self) -> str:

@@ -13,6 +13,15 @@ One solver per session, kept for the session's life:
   when added, and at the base level (for every step, present and future) from the next
   horizon on.
 
+Why a scope and not an assumption literal per horizon (which would keep the lemmas
+learned under the goal): those lemmas all mention the retired goal and help no later
+horizon, while a goal asserted as hard facts lets the solver simplify with it. Measured
+in CPU time (hanoi 3-4, blocks 7 and 9, grid 4, delivery 3; three alternates each),
+guarding the goal and the horizon's constraints with an assumption instead made the
+worst alternate / first plan worse on every problem (hanoi-4 1.7-2.0× against
+0.95-1.0×), and hanoi-4's first plan 1.5-1.75× slower. At one horizon the scope is never
+popped, so alternates there keep everything the solver learned.
+
 Every plan is simulated on the ground task and checked against the active
 constraints before it is returned; a plan that only the parallel linearization makes
 violate one (a forbidden action sequence grouped differently, a state formula broken
@@ -42,6 +51,7 @@ from tmkit.task.ground_constraints import (
     GroundForbid,
     GroundForbidPlan,
     GroundStateFormula,
+    Spelling,
     TaskNames,
     eliminate_redundant,
     make_plan,
@@ -60,7 +70,7 @@ from tmkit.task.smt_constraints import (
     block_assignment,
     forbid_sequence_text,
     forbid_sequential_plan,
-    forbid_text,
+    forbid_template,
     invariant_template,
     state_step_texts,
     state_text,
@@ -108,6 +118,8 @@ class SmtSession:
             self._clock.add(stats.stages)
         self._task = task
         self._names = TaskNames(task)
+        self._spelling = Spelling.of(task)
+        self._forbid_templates: dict[GroundForbid, str] = {}  # rendered once, for any step
         with self._clock.stage("encode") as counts:
             self._invariants: Invariants = binary_invariants(task)
             self._invariant_template: str | None = None
@@ -159,6 +171,7 @@ class SmtSession:
 
     def close(self) -> None:
         self._active.clear()
+        self._forbid_templates.clear()
 
     def add_constraint(self, constraint: Constraint, scope: Scope = Scope.HORIZON) -> None:
         ground = resolve(self._names, constraint)
@@ -274,7 +287,10 @@ class SmtSession:
     def _assert_step(self, c: GroundConstraint, t: int) -> None:
         """The clauses of a step-wise constraint for step ``t``."""
         if isinstance(c, GroundForbid):
-            self._assert(forbid_text(self._encoder, c, t))
+            template = self._forbid_templates.get(c)
+            if template is None:
+                template = self._forbid_templates[c] = forbid_template(self._encoder, c)
+            self._assert(self._encoder.instantiate(template, t))
         elif isinstance(c, GroundStateFormula):
             parallel = self.options.encoding == "parallel"
             for text in state_step_texts(self._encoder, c, t, parallel):
@@ -352,9 +368,9 @@ class SmtSession:
             return None
         # Drop detours, as long as the plan stays within the constraints (a detour that
         # makes the plan differ from a forbidden one stays).
-        actions, states = eliminate_redundant(self._task, actions, acceptable)
+        actions, states = eliminate_redundant(self._task, actions, acceptable, states)
         steps = _steps_of(groups, actions)
-        return make_plan(self._task, actions, steps, self._horizon, "smt", states)
+        return make_plan(self._task, actions, steps, self._horizon, "smt", states, self._spelling)
 
     def _result(
         self, status: PlanStatus, start: float, message: str, plan: Plan | None = None
