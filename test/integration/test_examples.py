@@ -63,7 +63,10 @@ def test_plan_only_against_the_graph_and_its_error_exits(
     # the graph as shipped (the simulation paced to the wall clock)
     parameters = {
         "recorder": {"output": str(tmp_path / "recording.mcap")},
-        "scene": {"scene_files": [str(SUSSMAN_START)]},
+        "scene": {
+            "scene_files": [str(SUSSMAN_START)],
+            "state_file": str(tmp_path / "scene_state.json"),
+        },
     }
     with running_graph(node_env, tmp_path / "logs", parameters) as session:
         done = run_example(node_env, ["--domain", "sussman", "--plan-only"], timeout=600)

@@ -39,12 +39,16 @@ def lockstep_parameters(
     control: Mapping[str, Any] | None = None,
 ) -> dict[str, dict[str, Any]]:
     """Inline parameters for the default graph: the recorder writes ``recording``, the
-    scene node (and so the planner, which plans from its scene) loads ``scene_files``,
-    the simulation runs in lockstep with its model cache in ``cache``, the controller on
-    the simulation's time. ``sim`` and ``control`` add or override parameters."""
+    scene node (and so the planner, which plans from its scene) loads ``scene_files``
+    and keeps its state file next to the recording, the simulation runs in lockstep
+    with its model cache in ``cache``, the controller on the simulation's time. ``sim``
+    and ``control`` add or override parameters."""
     return {
         "recorder": {"output": str(recording)},
-        "scene": {"scene_files": [str(f) for f in scene_files]},
+        "scene": {
+            "scene_files": [str(f) for f in scene_files],
+            "state_file": str(recording.parent / "scene_state.json"),
+        },
         "sim": {
             "mode": "lockstep",
             "lockstep_command_timeout": COMMAND_TIMEOUT_S,
