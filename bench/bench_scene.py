@@ -3,7 +3,8 @@
     source scripts/env.sh && python bench/bench_scene.py [--quick]
 
 Prints ``figure | goal | measured`` rows: parse time (URDF, scene files, SRDF pairs and
-every mesh), compile time, compiled load time, their ratio, FK of an arm chain, a full
+every mesh), compile time, compiled load time (frames are built on first use; also
+shown: a load followed by building every frame), their ratio, FK of an arm chain, a full
 collision check, a reparent (time and bytes newly allocated), and the resident memory
 (PSS and RSS, from /proc/PID/smaps_rollup) of 4 processes that map one compiled scene
 against 4 that parse it. Times are the median of repeated runs (the best in brackets);
@@ -162,6 +163,10 @@ def main() -> int:
         rows.append(("compiled load (mmap, checksums, graph)", "<= 1 ms", fmt_time(load, "ms")))
         light = repeat(lambda: load_compiled(path, verify=False), loads)
         rows.append(("compiled load, tables checksum only", "-", fmt_time(light, "ms")))
+        # a compiled scene's frames are built on first use: a consumer that touches every
+        # frame and its geometry (kinematics, collision, rendering) pays this in total
+        whole_load = repeat(lambda: [f.geometry for f in load_compiled(path).frames()], loads)
+        rows.append(("compiled load, then every frame built", "-", fmt_time(whole_load, "ms")))
         rows.append(("ratio parse / compiled load", ">= 100x", f"{parse[0] / load[0]:.0f}x"))
 
         kinematics = KinematicModel(graph)

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import threading
 from pathlib import Path
 
 import numpy as np
 import pytest
+import xxhash
 
 from tmkit.scene import Frame, Geometry, Mesh, SceneError, SceneGraph
 from tmkit.scene import compiled_format as fmt
@@ -129,3 +131,88 @@ def test_header_information(compiled: Path) -> None:
     info = read_info(compiled)
     assert info.version == fmt.VERSION and info.file_size == compiled.stat().st_size
     assert info.data_size > 1_000_000  # the Baxter meshes
+
+
+def test_each_frame_is_built_once_and_shared_by_derived_graphs(compiled: Path) -> None:
+    """Frames are built on first use: one object per frame for every caller, every
+    thread and every graph derived from the loaded one."""
+    loaded = load_compiled(compiled)
+    seen: list[Frame] = []
+    barrier = threading.Barrier(4)
+
+    def ask() -> None:
+        barrier.wait()
+        seen.append(loaded["block_a"])
+
+    threads = [threading.Thread(target=ask) for _ in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert all(frame is seen[0] for frame in seen)
+    moved = loaded.reparent("block_a", "end_effector_grasp")
+    assert moved["block_b"] is loaded["block_b"] and moved["right_s0"] is loaded["right_s0"]
+    assert (
+        moved["block_a"] is not loaded["block_a"]
+        and loaded.parent("block_a") != "end_effector_grasp"
+    )
+    without = moved.remove("block_c")
+    assert "block_c" not in without and "block_c" in loaded and len(without) == len(loaded) - 1
+    assert without.get("block_c") is None and without["block_b"] is loaded["block_b"]
+    meshes = {id(g.shape) for f in loaded.frames() for g in f.geometry if isinstance(g.shape, Mesh)}
+    again = {id(g.shape) for f in loaded.frames() for g in f.geometry if isinstance(g.shape, Mesh)}
+    assert meshes == again
+
+
+def reseal(data: bytearray) -> bytes:
+    """``data`` with both checksums made to match again (a hostile or buggy writer)."""
+    fields = list(fmt.HEADER.unpack_from(data, 0))
+    t_off, t_size, d_off, d_size = fields[4:8]
+    digest = xxhash.xxh3_64()
+    digest.update(bytes(data[: fmt.HASHED_HEADER_BYTES]))
+    digest.update(bytes(data[t_off : t_off + t_size]))
+    fields[8] = digest.intdigest()
+    fields[9] = xxhash.xxh3_64_intdigest(bytes(data[d_off : d_off + d_size]))
+    fmt.HEADER.pack_into(data, 0, *fields)
+    return bytes(data)
+
+
+def test_bad_tables_behind_good_checksums_fail_at_load(compiled: Path, tmp_path: Path) -> None:
+    """What a frame's builder will follow is checked when the file loads, and a parent
+    index that does not prove the tree sends the file through the general checks."""
+    content = compiled.read_bytes()
+    directory = fmt.DIRECTORY.unpack_from(content, fmt.HEADER_SIZE)
+    frames_at, meshes_at = directory[2], directory[6]
+    bad = tmp_path / "bad.tmks"
+
+    def damaged(offset: int, value: int, form: str) -> bytes:
+        data = bytearray(content)
+        data[offset : offset + np.dtype(form).itemsize] = np.array(value, form).tobytes()
+        return reseal(data)
+
+    count_column = fmt.MESH.fields["ints"][1] + 8 * fmt.M_VERTEX_COUNT
+    bad.write_bytes(damaged(meshes_at + count_column, 2**40, "<u8"))
+    with pytest.raises(SceneError, match="a mesh refers outside the file"):
+        load_compiled(bad)
+    parent_column = fmt.FRAME.fields["ints"][1] + 4 * fmt.F_PARENT_INDEX
+    second = frames_at + fmt.FRAME.itemsize  # frame 1 claims to be under frame 5: a cycle
+    bad.write_bytes(damaged(second + parent_column, 5, "<i4"))
+    assert load_compiled(bad).names() == load_compiled(compiled).names()  # names rule
+    data = bytearray(content)
+    name_column = fmt.FRAME.fields["ints"][1] + 4 * fmt.F_NAME
+    first_name = data[frames_at + name_column : frames_at + name_column + 4]
+    data[second + name_column : second + name_column + 4] = first_name  # a duplicate
+    bad.write_bytes(reseal(data))
+    with pytest.raises(SceneError, match=r"frame .base. of .*bad.tmks is also in"):
+        load_compiled(bad)
+
+
+def test_a_file_of_the_previous_format_asks_to_be_recompiled(
+    compiled: Path, tmp_path: Path
+) -> None:
+    old = bytearray(compiled.read_bytes())
+    old[8:12] = (1).to_bytes(4, "little")
+    (tmp_path / "old.tmks").write_bytes(bytes(old))
+    with pytest.raises(SceneError, match="format version 1; this tmkit reads version 2") as error:
+        load_compiled(tmp_path / "old.tmks")
+    assert "recompiled" in str(error.value) and "tmkit scene compile" in str(error.value)

@@ -1,45 +1,24 @@
-"""Build scene values from the tables of a memory-mapped compiled scene.
+"""Read the tables of a memory-mapped compiled scene (checked, never trusted blindly).
 
-The tables are read column by column (one numpy call per column) and the values are
-assembled directly: a compiled file holds only values its writer took from a checked
-scene graph (and its checksum proved intact), so the checks of the normal
-constructors are not repeated. Transforms and mesh buffers are read-only views of the
-map, never copies. Every index the reader follows is range-checked first, so a
-damaged (or hostile, re-checksummed) file is a :class:`SceneError`, never a crash.
+The tables are read with a handful of numpy calls; every index and range a frame's
+builder (:mod:`tmkit.scene.compiled_frames`) will follow is range-checked here,
+vectorized, so a damaged (or hostile, re-checksummed) file is a :class:`SceneError` at
+load, never a crash later. The frames themselves are built on first use.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
 from tmkit.scene import compiled_format as fmt
+from tmkit.scene.compiled_frames import JOINT_KINDS, FrameTable
 from tmkit.scene.errors import SceneError
 from tmkit.scene.fragment import SceneFragment
-from tmkit.scene.frame import Frame, Inertial, Joint, JointKind, Limits
-from tmkit.scene.geometry import (
-    Box,
-    Cone,
-    Cylinder,
-    Geometry,
-    Grid,
-    Mesh,
-    MeshData,
-    Shape,
-    ShapeKind,
-    Sphere,
-)
+from tmkit.scene.geometry import ShapeKind
 from tmkit.scene.graph import SceneMetadata
-
-_JOINT_KINDS = tuple(JointKind)  # index = stored value
-_NO_TYPES: frozenset[str] = frozenset()
-_VERTICES = np.dtype((fmt.VERTEX, (3,)))  # one row of a mesh's n × 3 buffers
-_TRIANGLES = np.dtype((fmt.INDEX, (3,)))
-# Values are assembled as object.__new__(cls) plus their __dict__ (module docstring).
-_new = object.__new__
 
 
 class MappedScene(Protocol):
@@ -58,12 +37,13 @@ class MappedScene(Protocol):
 class Tables:
     """The values of one compiled file, and the raw columns the graph builder checks."""
 
-    frames: tuple[Frame, ...]
+    frames: FrameTable
     names: list[str]
+    parents: list[str]
     strings: list[str]
     root: str
     root_id: int
-    frame_table: np.ndarray[Any, Any]
+    frame_ints: np.ndarray[Any, Any]  # the int columns of the frame table
     allowed_ids: np.ndarray[Any, Any]  # string ids, two per pair
     metadata: SceneMetadata
 
@@ -72,7 +52,7 @@ class Tables:
         strings = self.strings
         names = [strings[i] for i in self.allowed_ids.tolist()]
         pairs = tuple(zip(names[0::2], names[1::2], strict=True))
-        return SceneFragment(self.frames, pairs, self.metadata, self.root, source)
+        return SceneFragment(self.frames.frames(), pairs, self.metadata, self.root, source)
 
 
 def read_tables(mapped: MappedScene) -> Tables:
@@ -94,28 +74,31 @@ def read_tables(mapped: MappedScene) -> Tables:
     type_ids = mapped.array(fmt.U32, t_off, t_n).tolist()
     allowed = mapped.array(fmt.U32, a_off, 2 * a_n)
     lists = mapped.array(fmt.U32, l_off, l_n).tolist()
-    _check_ranges(mapped, frames, geometry, meshes, len(type_ids), len(strings), allowed)
+    frame_ints = frames["ints"]
+    _check_ranges(mapped, frame_ints, geometry, len(meshes), len(type_ids), len(strings), allowed)
+    _check_meshes(mapped, meshes, len(strings))
     try:
         types = [strings[i] for i in type_ids]
-        built_geometry = _geometries(geometry, _meshes(mapped, meshes, strings), types)
-        names = [strings[i] for i in frames["name"].tolist()]
-        built_frames = _frames(frames, names, strings, built_geometry)
+        rows = frame_ints.tolist()
+        names = [strings[row[fmt.F_NAME]] for row in rows]
+        parents = [strings[row[fmt.F_PARENT]] for row in rows]
         metadata = SceneMetadata(
             sources=tuple(strings[i] for i in lists[sources_first : sources_first + sources_n]),
             robot_description=description,
             urdf_paths=tuple(strings[i] for i in lists[urdfs_first : urdfs_first + urdfs_n]),
         )
         root = strings[root_id]
-    except (IndexError, ValueError):  # an index or offset out of range
+    except IndexError:  # an index out of range
         raise mapped.error("is damaged: a table refers outside its bounds") from None
-    return Tables(built_frames, names, strings, root, root_id, frames, allowed, metadata)
+    table = FrameTable(mapped.map, frames, rows, names, parents, strings, geometry, meshes, types)
+    return Tables(table, names, parents, strings, root, root_id, frame_ints, allowed, metadata)
 
 
 def _check_ranges(
     mapped: MappedScene,
-    frames: np.ndarray[Any, Any],
+    frame_ints: np.ndarray[Any, Any],
     geometry: np.ndarray[Any, Any],
-    meshes: np.ndarray[Any, Any],
+    mesh_count: int,
     type_count: int,
     string_count: int,
     allowed: np.ndarray[Any, Any],
@@ -123,17 +106,24 @@ def _check_ranges(
     """The ranges and codes the reader slices, branches or indexes on without Python
     checking them: out-of-range indices raise and are reported as damage."""
     bad = False
-    if len(frames):
-        ends = frames["geometry_first"].astype(np.int64) + frames["geometry_count"]
-        strings = np.concatenate((frames["name"], frames["parent"], frames["variable"]))
-        bad = int(ends.max()) > len(geometry) or int(strings.max()) >= string_count
-        bad = bad or int(frames["kind"].max()) >= len(_JOINT_KINDS)
+    if len(frame_ints):
+        low = frame_ints.min(axis=0).tolist()
+        high = frame_ints.max(axis=0).tolist()
+        ends = frame_ints[:, fmt.F_GEOMETRY_FIRST].astype(np.int64)
+        ends += frame_ints[:, fmt.F_GEOMETRY_COUNT]
+        bad = min(low[: fmt.F_GEOMETRY_COUNT + 1]) < -1 or int(ends.max()) > len(geometry)
+        bad = bad or min(low[fmt.F_NAME], low[fmt.F_PARENT], low[fmt.F_VARIABLE]) < 0
+        bad = bad or max(high[fmt.F_NAME], high[fmt.F_PARENT], high[fmt.F_VARIABLE]) >= string_count
+        bad = bad or low[fmt.F_KIND] < 0 or high[fmt.F_KIND] >= len(JOINT_KINDS)
     if len(geometry):
-        type_ends = geometry["types_first"].astype(np.int64) + geometry["types_count"]
-        kinds = geometry["shape"]
-        mesh = geometry["mesh"]
-        bad = bad or int(type_ends.max()) > type_count or int(mesh.min()) < -1
-        bad = bad or int(mesh.max()) >= len(meshes) or int(kinds.max()) > ShapeKind.MESH
+        ints = geometry["ints"]
+        low = ints.min(axis=0).tolist()
+        high = ints.max(axis=0).tolist()
+        type_ends = ints[:, fmt.G_TYPES_FIRST].astype(np.int64) + ints[:, fmt.G_TYPES_COUNT]
+        bad = bad or min(low) < -1 or low[fmt.G_TYPES_FIRST] < 0 or low[fmt.G_TYPES_COUNT] < 0
+        bad = bad or int(type_ends.max()) > type_count or high[fmt.G_MESH] >= mesh_count
+        bad = bad or low[fmt.G_SHAPE] < 0 or high[fmt.G_SHAPE] > ShapeKind.MESH
+        kinds, mesh = ints[:, fmt.G_SHAPE], ints[:, fmt.G_MESH]
         bad = bad or bool(np.any((mesh < 0) & (kinds >= ShapeKind.MESH)))
     if len(allowed):
         bad = bad or int(allowed.max()) >= string_count
@@ -141,181 +131,11 @@ def _check_ranges(
         raise mapped.error("is damaged: a table refers outside its bounds")
 
 
-def _meshes(mapped: MappedScene, table: np.ndarray[Any, Any], strings: list[str]) -> list[Mesh]:
-    result: list[Mesh] = []
-    data_by_offset: dict[int, MeshData] = {}
+def _check_meshes(mapped: MappedScene, meshes: np.ndarray[Any, Any], string_count: int) -> None:
+    """Mesh string ids in range, and each mesh's buffers inside the file."""
     size = len(mapped.map)
-    scales = zip(*table["scale"].T.tolist(), strict=True)
-    columns = zip(
-        table["uri"].tolist(),
-        table["path"].tolist(),
-        table["sha256"].tolist(),
-        table["has_data"].tolist(),
-        scales,
-        table["vertex_offset"].tolist(),
-        table["vertex_count"].tolist(),
-        table["triangle_offset"].tolist(),
-        table["triangle_count"].tolist(),
-        strict=True,
-    )
-    for uri, path, sha, has_data, scale, v_off, v_n, t_off, t_n in columns:
-        data = None
-        if has_data:
-            data = data_by_offset.get(v_off)
-            if data is None:
-                if v_off + 12 * v_n > size or t_off + 12 * t_n > size:
-                    raise ValueError("a mesh buffer lies outside the file")
-                data = _new(MeshData)
-                data.__dict__.update(
-                    {
-                        "vertices": np.frombuffer(mapped.map, _VERTICES, v_n, v_off),
-                        "triangles": np.frombuffer(mapped.map, _TRIANGLES, t_n, t_off),
-                        "sha256": strings[sha],
-                    }
-                )
-                data_by_offset[v_off] = data
-        mesh = _new(Mesh)
-        mesh.__dict__.update(
-            {"uri": strings[uri], "path": strings[path], "scale": scale, "data": data}
-        )
-        result.append(mesh)
-    return result
-
-
-def _geometries(
-    table: np.ndarray[Any, Any], meshes: list[Mesh], types: list[str]
-) -> list[Geometry]:
-    columns = zip(
-        table["shape"].tolist(),
-        table["visual"].tolist(),
-        table["collision"].tolist(),
-        table["no_shadow"].tolist(),
-        table["mesh"].tolist(),
-        table["types_first"].tolist(),
-        table["types_count"].tolist(),
-        table["dims"].tolist(),
-        list(table["T"]),
-        zip(*table["color"].T.tolist(), strict=True),
-        table["alpha"].tolist(),
-        zip(*table["specular"].T.tolist(), strict=True),
-        strict=True,
-    )
-    result = []
-    for (kind, visual, collision, no_shadow, mesh, t_first, t_n, dims, T, color, alpha,
-            specular) in columns:  # fmt: skip
-        geometry = _new(Geometry)
-        geometry.__dict__.update(
-            {
-                "shape": meshes[mesh] if mesh >= 0 else _primitive(kind, dims),
-                "T_frame_geometry": T,
-                "color": color,
-                "alpha": alpha,
-                "specular": specular,
-                "visual": visual == 1,
-                "collision": collision == 1,
-                "no_shadow": no_shadow == 1,
-                "types": frozenset(types[t_first : t_first + t_n]) if t_n else _NO_TYPES,
-            }
-        )
-        result.append(geometry)
-    return result
-
-
-def _frames(
-    table: np.ndarray[Any, Any], names: list[str], strings: list[str], geometries: list[Geometry]
-) -> tuple[Frame, ...]:
-    count = len(names)
-    joints: list[Joint | None] = [None] * count
-    moving = np.flatnonzero(table["kind"]).tolist()
-    if moving:
-        rows = table[moving]
-        for i, kind, axis, variable, multiplier, offset, has_limits, limits in zip(
-            moving,
-            rows["kind"].tolist(),
-            zip(*rows["axis"].T.tolist(), strict=True),
-            rows["variable"].tolist(),
-            rows["multiplier"].tolist(),
-            rows["offset"].tolist(),
-            rows["has_limits"].tolist(),
-            rows["limits"].tolist(),
-            strict=True,
+    for uri, path, sha, has_data, v_off, v_n, t_off, t_n in meshes["ints"].tolist():
+        if max(uri, path, sha) >= string_count or (
+            has_data and (v_off + 12 * v_n > size or t_off + 12 * t_n > size)
         ):
-            bounds = None
-            if has_limits:
-                lower, upper, velocity, effort = limits
-                bounds = _new(Limits)
-                bounds.__dict__.update(
-                    {
-                        "lower": lower,
-                        "upper": upper,
-                        "velocity": None if math.isnan(velocity) else velocity,
-                        "effort": None if math.isnan(effort) else effort,
-                    }
-                )
-            joint = joints[i] = _new(Joint)
-            joint.__dict__.update(
-                {
-                    "kind": _JOINT_KINDS[kind],
-                    "axis": axis,
-                    "variable": strings[variable],
-                    "multiplier": multiplier,
-                    "offset": offset,
-                    "limits": bounds,
-                }
-            )
-    inertials: list[Inertial | None] = [None] * count
-    with_mass = np.flatnonzero(table["has_inertial"]).tolist()
-    if with_mass:
-        rows = table[with_mass]
-        for i, mass, T, inertia in zip(
-            with_mass,
-            rows["mass"].tolist(),
-            list(table["T_inertial"][with_mass]),
-            zip(*rows["inertia"].T.tolist(), strict=True),
-            strict=True,
-        ):
-            inertial = inertials[i] = _new(Inertial)
-            inertial.__dict__.update({"mass": mass, "T_frame_inertial": T, "inertia": inertia})
-    result = []
-    for name, parent, T, joint, first, n, inertial in zip(
-        names,
-        [strings[i] for i in table["parent"].tolist()],
-        list(table["T"]),
-        joints,
-        table["geometry_first"].tolist(),
-        table["geometry_count"].tolist(),
-        inertials,
-        strict=True,
-    ):
-        frame = _new(Frame)
-        frame.__dict__.update(
-            {
-                "name": name,
-                "parent": parent,
-                "T_parent_frame": T,
-                "joint": joint,
-                "geometry": tuple(geometries[first : first + n]) if n else (),
-                "inertial": inertial,
-                "origin": None,
-            }
-        )
-        result.append(frame)
-    return tuple(result)
-
-
-def _primitive(kind: int, dims: list[float]) -> Shape:
-    shape: Shape
-    if kind == ShapeKind.BOX:
-        shape = _new(Box)
-        shape.__dict__["dimension"] = (dims[0], dims[1], dims[2])
-    elif kind == ShapeKind.SPHERE:
-        shape = _new(Sphere)
-        shape.__dict__["radius"] = dims[0]
-    elif kind == ShapeKind.CYLINDER:
-        shape = _new(Cylinder)
-        shape.__dict__.update({"height": dims[0], "radius": dims[1]})
-    elif kind == ShapeKind.CONE:
-        shape = Cone(dims[0], dims[1], dims[2])
-    else:
-        shape = Grid((dims[0], dims[1]), (dims[2], dims[3]), dims[4])
-    return shape
+            raise mapped.error("is damaged: a mesh refers outside the file or its strings")

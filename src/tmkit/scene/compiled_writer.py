@@ -49,63 +49,64 @@ def encode(fragment: SceneFragment) -> bytes:
     g = 0
     for i, frame in enumerate(fragment.frames):
         record = frames[i]
-        record["name"] = strings(frame.name)
-        record["parent"] = strings(frame.parent)
-        record["parent_index"] = position_of.get(frame.parent, -1)
+        ints = record["ints"]
+        ints[fmt.F_NAME] = strings(frame.name)
+        ints[fmt.F_PARENT] = strings(frame.parent)
+        ints[fmt.F_PARENT_INDEX] = position_of.get(frame.parent, -1)
         position_of[frame.name] = i
+        ints[fmt.F_VARIABLE] = strings("")
         record["T"] = frame.T_parent_frame
-        record["limits"] = (-math.inf, math.inf, math.nan, math.nan)
-        record["multiplier"] = 1.0
-        record["variable"] = strings("")
+        record["joint"][fmt.J_MULTIPLIER] = 1.0
+        record["joint"][fmt.J_LIMITS :] = (-math.inf, math.inf, math.nan, math.nan)
         joint = frame.joint
         if joint is not None:
-            record["kind"] = int(joint.kind)
-            record["axis"] = joint.axis
-            record["variable"] = strings(joint.variable)
-            record["multiplier"] = joint.multiplier
-            record["offset"] = joint.offset
+            ints[fmt.F_KIND] = int(joint.kind)
+            ints[fmt.F_VARIABLE] = strings(joint.variable)
+            record["joint"][: fmt.J_LIMITS] = (*joint.axis, joint.multiplier, joint.offset)
             if joint.limits is not None:
                 limits = joint.limits
-                record["has_limits"] = 1
-                record["limits"] = (
+                ints[fmt.F_HAS_LIMITS] = 1
+                record["joint"][fmt.J_LIMITS :] = (
                     limits.lower,
                     limits.upper,
                     math.nan if limits.velocity is None else limits.velocity,
                     math.nan if limits.effort is None else limits.effort,
                 )
+        record["T_inertial"] = np.eye(4)
         if frame.inertial is not None:
-            record["has_inertial"] = 1
-            record["mass"] = frame.inertial.mass
+            ints[fmt.F_HAS_INERTIAL] = 1
+            record["inertial"] = (frame.inertial.mass, *frame.inertial.inertia)
             record["T_inertial"] = frame.inertial.T_frame_inertial
-            record["inertia"] = frame.inertial.inertia
-        else:
-            record["T_inertial"] = np.eye(4)
-        record["geometry_first"] = g
-        record["geometry_count"] = len(frame.geometry)
+        ints[fmt.F_GEOMETRY_FIRST] = g
+        ints[fmt.F_GEOMETRY_COUNT] = len(frame.geometry)
         for item in frame.geometry:
             out = geometry[g]
             g += 1
             shape = item.shape
-            out["shape"] = int(shape.kind)
-            out["visual"], out["collision"], out["no_shadow"] = (
-                item.visual,
-                item.collision,
-                item.no_shadow,
-            )
-            out["mesh"] = -1
+            mesh_id = -1
+            reals = out["reals"]
             if isinstance(shape, Mesh):
                 key = id(shape)
                 if key not in mesh_index:
                     mesh_index[key] = len(mesh_shapes)
                     mesh_shapes.append(shape)
-                out["mesh"] = mesh_index[key]
+                mesh_id = mesh_index[key]
             else:
                 dims = shape.dimensions
-                out["dims"][: len(dims)] = dims
+                reals[fmt.R_DIMS : fmt.R_DIMS + len(dims)] = dims
+            reals[fmt.R_COLOR : fmt.R_ALPHA] = item.color
+            reals[fmt.R_ALPHA] = item.alpha
+            reals[fmt.R_SPECULAR :] = item.specular
             out["T"] = item.T_frame_geometry
-            out["color"], out["alpha"], out["specular"] = item.color, item.alpha, item.specular
-            out["types_first"] = len(type_ids)
-            out["types_count"] = len(item.types)
+            out["ints"][: fmt.G_TYPES_COUNT + 1] = (
+                int(shape.kind),
+                item.visual,
+                item.collision,
+                item.no_shadow,
+                mesh_id,
+                len(type_ids),
+                len(item.types),
+            )
             type_ids.extend(strings(t) for t in sorted(item.types))
     allowed = [strings(name) for pair in fragment.allowed for name in pair]
     lists = [strings(s) for s in fragment.metadata.sources]
@@ -114,11 +115,12 @@ def encode(fragment: SceneFragment) -> bytes:
     root_id = strings(fragment.root)
     description = fragment.metadata.robot_description.encode("utf-8")
     meshes = np.zeros(len(mesh_shapes), dtype=fmt.MESH)
+    mesh_ints = meshes["ints"]
     for i, mesh in enumerate(mesh_shapes):
-        meshes[i]["uri"] = strings(mesh.uri)
-        meshes[i]["path"] = strings(mesh.path)
+        mesh_ints[i, fmt.M_URI] = strings(mesh.uri)
+        mesh_ints[i, fmt.M_PATH] = strings(mesh.path)
+        mesh_ints[i, fmt.M_SHA256] = strings(mesh.data.sha256 if mesh.data is not None else "")
         meshes[i]["scale"] = mesh.scale
-        meshes[i]["sha256"] = strings(mesh.data.sha256 if mesh.data is not None else "")
     blob = strings.blob()
     parts: list[tuple[int, bytes]] = []  # (offset, bytes), in file order
     position = fmt.HEADER_SIZE
@@ -149,7 +151,7 @@ def encode(fragment: SceneFragment) -> bytes:
         data = mesh.data
         if data is None:
             continue
-        meshes[i]["has_data"] = 1
+        mesh_ints[i, fmt.M_HAS_DATA] = 1
         key = id(data)
         if key not in buffers:
             vertex_offset = position
@@ -160,9 +162,9 @@ def encode(fragment: SceneFragment) -> bytes:
             position = fmt.align(position + len(triangle_bytes))
             data_parts += [(vertex_offset, vertex_bytes), (triangle_offset, triangle_bytes)]
             buffers[key] = (vertex_offset, triangle_offset)
-        meshes[i]["vertex_offset"], meshes[i]["triangle_offset"] = buffers[key]
-        meshes[i]["vertex_count"] = len(data.vertices)
-        meshes[i]["triangle_count"] = len(data.triangles)
+        mesh_ints[i, fmt.M_VERTEX_OFFSET], mesh_ints[i, fmt.M_TRIANGLE_OFFSET] = buffers[key]
+        mesh_ints[i, fmt.M_VERTEX_COUNT] = len(data.vertices)
+        mesh_ints[i, fmt.M_TRIANGLE_COUNT] = len(data.triangles)
     parts.append((offsets[3], meshes.tobytes()))
     file_size = max(position, data_offset)
     directory = fmt.DIRECTORY.pack(

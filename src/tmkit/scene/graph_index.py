@@ -9,7 +9,7 @@ O(log n); the stamps keep the order in which children came.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 from tmkit.errors import one_of
@@ -75,51 +75,50 @@ def index_frames(
             f"allowed collision names unknown frame '{min(unknown)}'",
             expected=one_of(by_name),
         )
-    return _index(frame_list, by_name, children, allowed_pairs)
-
-
-def index_tree(frames: Sequence[Frame], allowed: frozenset[tuple[str, str]]) -> GraphIndex:
-    """The indexes of ``frames`` known to form a tree already: names unique (none the
-    root's), every parent the root or an earlier frame, and ``allowed`` pairs (a, b)
-    with a <= b naming frames. Nothing is checked (a compiled scene's reader proves
-    these from its tables, vectorized); use :func:`index_frames` for anything else."""
-    by_name: dict[str, Frame] = {}
-    children: dict[str, list[str]] = {}
-    for frame in frames:
-        name = frame.name
-        by_name[name] = frame
-        siblings = children.get(frame.parent)
-        if siblings is None:
-            children[frame.parent] = [name]
-        else:
-            siblings.append(name)
-    return _index(frames, by_name, children, allowed)
-
-
-def _index(
-    frames: Sequence[Frame],
-    by_name: dict[str, Frame],
-    children: dict[str, list[str]],
-    allowed: frozenset[tuple[str, str]],
-) -> GraphIndex:
-    """The maps of checked ``frames``: ``by_name`` and the ``children`` of each parent
-    in the order of ``frames`` (their stamps, for parents of many children)."""
-    stamps: dict[str, int] = {}
-    if any(len(names) > SMALL_DEGREE for names in children.values()):
-        stamps = {frame.name: i for i, frame in enumerate(frames)}
     return GraphIndex(
         PMap.from_items(by_name.items()),
-        PMap.from_items(
-            (
-                parent,
-                tuple(names)
-                if len(names) <= SMALL_DEGREE
-                else PMap.from_items((c, stamps[c]) for c in names),
-            )
-            for parent, names in children.items()
-        ),
-        allowed,
-        len(frames),
+        _children([frame.name for frame in frame_list], children),
+        allowed_pairs,
+        len(frame_list),
+    )
+
+
+def index_tree(
+    frames: Mapping[str, Frame],
+    names: Sequence[str],
+    parents: Sequence[str],
+    allowed: frozenset[tuple[str, str]],
+) -> GraphIndex:
+    """The indexes of ``frames`` (named ``names`` in order, with ``parents``) known to
+    form a tree already: names unique (none the root's), every parent the root or an
+    earlier frame, and ``allowed`` pairs (a, b) with a <= b naming frames. Nothing is
+    checked and no frame is looked at (a compiled scene's reader proves these from its
+    tables, vectorized, and builds its frames on first use); use :func:`index_frames`
+    for anything else."""
+    children: dict[str, list[str]] = {}
+    for name, parent in zip(names, parents, strict=True):
+        siblings = children.get(parent)
+        if siblings is None:
+            children[parent] = [name]
+        else:
+            siblings.append(name)
+    return GraphIndex(PMap.over(frames), _children(names, children), allowed, len(names))
+
+
+def _children(names: Sequence[str], children: dict[str, list[str]]) -> Children:
+    """The children map of parents whose ``children`` came in the order of ``names``
+    (stamped with their position there, for parents of many children)."""
+    stamps: dict[str, int] = {}
+    if any(len(kids) > SMALL_DEGREE for kids in children.values()):
+        stamps = {name: i for i, name in enumerate(names)}
+    return PMap.from_items(
+        (
+            parent,
+            tuple(kids)
+            if len(kids) <= SMALL_DEGREE
+            else PMap.from_items((c, stamps[c]) for c in kids),
+        )
+        for parent, kids in children.items()
     )
 
 

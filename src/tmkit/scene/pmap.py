@@ -8,7 +8,8 @@ copied. Old maps stay valid for as long as anyone holds them; that is what lets 
 planner backtrack through old scene graphs for free.
 
 A map built in bulk (:meth:`PMap.from_items`, how every scene graph starts) keeps
-those items in a private dict that nothing ever mutates, shared by every map derived
+those items in a private dict that nothing ever mutates (or, :meth:`PMap.over`, in a
+read-only mapping such as a compiled scene's frame table), shared by every map derived
 from it; the trie then holds only the changes made since (a removed base item is a
 tombstone leaf). Building costs one dict, O(n) with a small constant, instead of a
 trie node per hash prefix; a change costs O(log₃₂ k) for the k keys changed since the
@@ -21,7 +22,7 @@ scene graph orders frames by its tree).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from typing import Generic, TypeVar, cast, overload
 
 K = TypeVar("K")
@@ -181,7 +182,7 @@ class PMap(Generic[K, V]):
     __slots__ = ("_base", "_root", "_size")
 
     def __init__(
-        self, _root: _Node | None = None, _size: int = 0, _base: dict[K, V] | None = None
+        self, _root: _Node | None = None, _size: int = 0, _base: Mapping[K, V] | None = None
     ) -> None:
         self._root = _root  # the trie: every item, or the changes since a bulk build
         self._size = _size
@@ -193,6 +194,12 @@ class PMap(Generic[K, V]):
         base = dict(items)
         return cls(None, len(base), base) if base else cls()
 
+    @classmethod
+    def over(cls, base: Mapping[K, V]) -> PMap[K, V]:
+        """A map of the items of ``base``, a mapping nobody changes any more (its
+        values may be built on first use, as a compiled scene's frames are): O(1)."""
+        return cls(None, len(base), base) if len(base) else cls()
+
     def _lookup(self, key: object) -> object:
         """The value of ``key``, or ``_MISSING``."""
         root = self._root
@@ -200,14 +207,23 @@ class PMap(Generic[K, V]):
             value = _find(root, _hash(key), key)
             if value is not _MISSING:
                 return _MISSING if value is _DELETED else value
-        base = cast("dict[object, object] | None", self._base)
+        base = cast("Mapping[object, object] | None", self._base)
         return _MISSING if base is None else base.get(key, _MISSING)
+
+    def _has(self, key: object) -> bool:
+        """Whether ``key`` is in the map (without looking at its value)."""
+        root = self._root
+        if root is not None:
+            value = _find(root, _hash(key), key)
+            if value is not _MISSING:
+                return value is not _DELETED
+        return self._base is not None and key in self._base
 
     def __len__(self) -> int:
         return self._size
 
     def __contains__(self, key: object) -> bool:
-        return self._lookup(key) is not _MISSING
+        return self._has(key)
 
     def __getitem__(self, key: K) -> V:
         value = self._lookup(key)
@@ -225,14 +241,14 @@ class PMap(Generic[K, V]):
 
     def set(self, key: K, value: V) -> PMap[K, V]:
         """A map with ``key`` bound to ``value``; this one is unchanged."""
-        added = self._lookup(key) is _MISSING
+        added = not self._has(key)
         root = self._root if self._root is not None else _EMPTY_BRANCH
         new_root, _ = _assoc(root, 0, (_hash(key), key, value))
         return PMap(new_root, self._size + added, self._base)
 
     def delete(self, key: K) -> PMap[K, V]:
         """A map without ``key`` (``KeyError`` when it is absent); this one is unchanged."""
-        if self._lookup(key) is _MISSING:
+        if not self._has(key):
             raise KeyError(key)
         h = _hash(key)
         root = self._root if self._root is not None else _EMPTY_BRANCH
@@ -254,8 +270,14 @@ class PMap(Generic[K, V]):
                     yield key, value
 
     def __iter__(self) -> Iterator[K]:
-        for key, _ in self._leaves():
-            yield cast(K, key)
+        root = self._root
+        for leaf in _walk(root):
+            if leaf[2] is not _DELETED:
+                yield cast(K, leaf[1])
+        if self._base is not None:
+            for key in self._base:
+                if root is None or _find(root, _hash(key), key) is _MISSING:
+                    yield key
 
     def keys(self) -> Iterator[K]:
         return iter(self)
