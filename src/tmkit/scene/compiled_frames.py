@@ -73,6 +73,7 @@ class FrameTable(Mapping[str, Frame]):
         self._mesh_table = meshes
         self._types = types
         self._index = {name: i for i, name in enumerate(names)}
+        self._columns: _Columns | None = None  # the tables as Python lists, on first build
         self._built: list[Frame | None] = [None] * len(names)
         self._meshes: list[Mesh | None] = [None] * len(meshes)
         self._data: dict[int, MeshData] = {}
@@ -111,20 +112,18 @@ class FrameTable(Mapping[str, Frame]):
     # ------------------------------------------------------------------ building
     def _build(self, i: int) -> Frame:
         row = self._rows[i]
-        table = self._table
+        columns = self._columns
+        if columns is None:
+            columns = self._columns = _Columns(self._table, self._geometry, self._mesh_table)
         joint = None
         if row[fmt.F_KIND]:
-            joint = self._joint(row, table["joint"][i].tolist())
+            joint = self._joint(row, columns.joint[i])
         inertial = None
         if row[fmt.F_HAS_INERTIAL]:
-            mass, *inertia = table["inertial"][i].tolist()
+            mass, *inertia = columns.inertial[i]
             inertial = _new(Inertial)
             inertial.__dict__.update(
-                {
-                    "mass": mass,
-                    "T_frame_inertial": table["T_inertial"][i],
-                    "inertia": tuple(inertia),
-                }
+                {"mass": mass, "T_frame_inertial": columns.T_inertial[i], "inertia": tuple(inertia)}
             )
         first, count = row[fmt.F_GEOMETRY_FIRST], row[fmt.F_GEOMETRY_COUNT]
         frame = _new(Frame)
@@ -132,9 +131,9 @@ class FrameTable(Mapping[str, Frame]):
             {
                 "name": self._names[i],
                 "parent": self._parents[i],
-                "T_parent_frame": table["T"][i],
+                "T_parent_frame": columns.T[i],
                 "joint": joint,
-                "geometry": self._geometries(first, count) if count else (),
+                "geometry": self._geometries(columns, first, count) if count else (),
                 "inertial": inertial,
                 "origin": None,
             }
@@ -167,17 +166,20 @@ class FrameTable(Mapping[str, Frame]):
         )
         return joint
 
-    def _geometries(self, first: int, count: int) -> tuple[Geometry, ...]:
-        rows = self._geometry[first : first + count]
+    def _geometries(self, columns: _Columns, first: int, count: int) -> tuple[Geometry, ...]:
+        end = first + count
         types = self._types
         result = []
         for (kind, visual, collision, no_shadow, mesh, t_first, t_n, _), reals, T in zip(
-            rows["ints"].tolist(), rows["reals"].tolist(), list(rows["T"]), strict=True
+            columns.g_ints[first:end],
+            columns.g_reals[first:end],
+            columns.g_T[first:end],
+            strict=True,
         ):
             geometry = _new(Geometry)
             geometry.__dict__.update(
                 {
-                    "shape": self._mesh(mesh) if mesh >= 0 else _primitive(kind, reals),
+                    "shape": self._mesh(columns, mesh) if mesh >= 0 else _primitive(kind, reals),
                     "T_frame_geometry": T,
                     "color": (reals[fmt.R_COLOR], reals[fmt.R_COLOR + 1], reals[fmt.R_COLOR + 2]),
                     "alpha": reals[fmt.R_ALPHA],
@@ -191,11 +193,11 @@ class FrameTable(Mapping[str, Frame]):
             result.append(geometry)
         return tuple(result)
 
-    def _mesh(self, i: int) -> Mesh:
+    def _mesh(self, columns: _Columns, i: int) -> Mesh:
         mesh = self._meshes[i]
         if mesh is not None:
             return mesh
-        uri, path, sha, has_data, v_off, v_n, t_off, t_n = self._mesh_table["ints"][i].tolist()
+        uri, path, sha, has_data, v_off, v_n, t_off, t_n = columns.m_ints[i]
         data = None
         if has_data:
             data = self._data.get(v_off)
@@ -214,11 +216,44 @@ class FrameTable(Mapping[str, Frame]):
             {
                 "uri": strings[uri],
                 "path": strings[path],
-                "scale": tuple(self._mesh_table["scale"][i].tolist()),
+                "scale": tuple(columns.m_scale[i]),
                 "data": data,
             }
         )
         return mesh
+
+
+class _Columns:
+    """The columns a frame's builder reads, as Python lists (one numpy call each,
+    made once per file when its first frame is built; transforms stay views)."""
+
+    __slots__ = (
+        "T",
+        "T_inertial",
+        "g_T",
+        "g_ints",
+        "g_reals",
+        "inertial",
+        "joint",
+        "m_ints",
+        "m_scale",
+    )
+
+    def __init__(
+        self,
+        frames: np.ndarray[Any, Any],
+        geometry: np.ndarray[Any, Any],
+        meshes: np.ndarray[Any, Any],
+    ) -> None:
+        self.T = list(frames["T"])
+        self.joint = frames["joint"].tolist()
+        self.inertial = frames["inertial"].tolist()
+        self.T_inertial = list(frames["T_inertial"])
+        self.g_ints = geometry["ints"].tolist()
+        self.g_reals = geometry["reals"].tolist()
+        self.g_T = list(geometry["T"])
+        self.m_ints = meshes["ints"].tolist()
+        self.m_scale = meshes["scale"].tolist()
 
 
 def _primitive(kind: int, dims: list[float]) -> Shape:
