@@ -375,7 +375,14 @@ def test_the_graph_split_over_a_link_plans_and_executes(
             link, "planner", "tmkit_planner", "planner_node", there, tmp_path, planner_args
         ) as planner,
     ):
-        start_rig(here, tmp_path, tmp_path / "cache", control_params=SIM_TIME, started=processes)
+        start_rig(
+            here,
+            tmp_path,
+            tmp_path / "cache",
+            control_params=SIM_TIME,
+            started=processes,
+            with_scene=False,  # the scene node across the link serves the scene
+        )
         for key in (
             "ROS_AUTOMATIC_DISCOVERY_RANGE",
             "ROS_STATIC_PEERS",

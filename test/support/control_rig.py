@@ -34,12 +34,12 @@ CONTROL_READY = "controlling"
 
 @dataclass
 class Rig:
-    scene: NodeProcess
+    scene: NodeProcess | None  # None: the scene node runs elsewhere
     sim: NodeProcess
     control: NodeProcess
 
     def processes(self) -> list[NodeProcess]:
-        return [self.control, self.sim, self.scene]
+        return [p for p in (self.control, self.sim, self.scene) if p is not None]
 
 
 def start_rig(
@@ -52,16 +52,25 @@ def start_rig(
     control_params: Sequence[str] = (),
     started: list[NodeProcess] | None = None,
     timeout: float = 120.0,
+    with_scene: bool = True,
 ) -> Rig:
     """Scene node, simulation (paced, or lockstep with a command handshake) and control
     node, each ready; appended to ``started`` as they start. The robot starts at the
     scene's default configuration (all zero: arms out, fingers closed); see
-    :func:`neutral_goal` to bring it to the neutral pose."""
+    :func:`neutral_goal` to bring it to the neutral pose. ``with_scene=False`` leaves
+    the scene node out: the simulation and the controller take the scene of one that runs
+    elsewhere on the graph."""
     started = [] if started is None else started
-    scene = start_node(
-        "tmkit_scene", "scene_node", env, log_dir, ros_args=["-p", f"scene_files:=['{SCENE}']"]
-    )
-    started.append(scene)
+    scene = None
+    if with_scene:
+        scene = start_node(
+            "tmkit_scene",
+            "scene_node",
+            env,
+            log_dir,
+            ros_args=["-p", f"scene_files:=['{SCENE}']"],
+        )
+        started.append(scene)
     sim_args = ["--params-file", str(SIM_YAML), "-p", f"cache_dir:={cache}"]
     if lockstep:
         sim_args += ["-p", "mode:=lockstep", "-p", "lockstep_command_timeout:=1.0"]
