@@ -267,6 +267,36 @@ def sussman_grounding() -> float:
     return min(times)
 
 
+def cancel_latency(planner_name: str, repeats: int = 5) -> float:
+    """Worst seconds from cancel() (another thread) to the search's end, over ``repeats``
+    cancels of a hard blocksworld search."""
+    import threading
+
+    from tmkit.task import generators
+    from tmkit.task.domain_parser import parse_domain_file
+    from tmkit.task.planner import PlannerOptions, planner_named
+    from tmkit.task.problem_parser import parse_problem
+
+    domain = parse_domain_file(DOMAINS / "blocksworld" / "domain.pddl")
+    problem = parse_problem(generators.blocksworld(14, 3), "hard.pddl", domain)
+    options = (
+        PlannerOptions(encoding="sequential")
+        if planner_name == "smt"
+        else PlannerOptions(search="astar(blind())")
+    )
+    worst = 0.0
+    for _ in range(repeats):
+        session = planner_named(planner_name).start(problem, options)
+        worker = threading.Thread(target=session.next_plan)
+        worker.start()
+        time.sleep(0.5)
+        canceled = time.perf_counter()
+        session.cancel()
+        worker.join(10.0)
+        worst = max(worst, time.perf_counter() - canceled)
+    return worst
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer problems (well under a minute)")
@@ -384,6 +414,11 @@ def main() -> int:
         "| grounding TMKit's Baxter Sussman task (3 blocks, 49 cells, 4 operators) "
         f"| well under 1 s | {seconds(sussman_grounding())} | python bench/bench_task.py |"
     )
+    for name in ("smt", "fast-downward"):
+        print(
+            f"| cancel of a running {name} search, worst of 5 (from another thread) "
+            f"| ≤ 0.1 s | {seconds(cancel_latency(name))} | python bench/bench_task.py |"
+        )
     print(
         f"\n(total {time.perf_counter() - started:.0f} s; best of {repeats} runs; "
         f"{args.alternates} alternates a problem; budget {budget:g} s a plan)"
