@@ -5,11 +5,11 @@ checked, its tables are range-checked, and the graph's indexes are built from th
 each frame (with its geometry and meshes) is built from aligned numpy views of the map
 the first time it is used (:mod:`tmkit.scene.compiled_frames`), behind the same
 :class:`~tmkit.scene.graph.SceneGraph` API. Mesh vertices and triangles stay in the
-mapped file (no per-vertex copy), so
-processes that load one compiled scene share its pages. A robot and an environment
-compiled separately compose at load (:func:`load_compiled` with several files); an
-environment compiled against a base scene (``base=``) holds only its own frames.
-The layout is in :mod:`tmkit.scene.compiled_format`.
+mapped file (no per-vertex copy), so processes that load one compiled scene share its
+pages. A robot and an environment compiled separately compose at load
+(:func:`load_compiled` with several files); an environment compiled against a base
+scene (``base=``) holds only its own frames. The layout is in
+:mod:`tmkit.scene.compiled_format`.
 """
 
 from __future__ import annotations
