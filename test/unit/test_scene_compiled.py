@@ -198,6 +198,12 @@ def test_bad_tables_behind_good_checksums_fail_at_load(compiled: Path, tmp_path:
     second = frames_at + fmt.FRAME.itemsize  # frame 1 claims to be under frame 5: a cycle
     bad.write_bytes(damaged(second + parent_column, 5, "<i4"))
     assert load_compiled(bad).names() == load_compiled(compiled).names()  # names rule
+    pairs_at = directory[10]  # a pair stored (b, a) is still the pair (a, b)
+    data = bytearray(content)
+    a, b = data[pairs_at : pairs_at + 4], data[pairs_at + 4 : pairs_at + 8]
+    data[pairs_at : pairs_at + 8] = b + a
+    bad.write_bytes(reseal(data))
+    assert load_compiled(bad).allowed_collisions == load_compiled(compiled).allowed_collisions
     data = bytearray(content)
     name_column = fmt.FRAME.fields["ints"][1] + 4 * fmt.F_NAME
     first_name = data[frames_at + name_column : frames_at + name_column + 4]

@@ -15,6 +15,8 @@ explains what is wrong in terms of the file.
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 
 from tmkit.scene import compiled_format as fmt
@@ -68,7 +70,9 @@ def _tree_pairs(tables: Tables) -> frozenset[tuple[str, str]] | None:
         is_frame[name_ids] = True
         if not bool(is_frame[ids].all()):
             return None
-    strings = tables.strings
-    first = [strings[i] for i in ids[0::2].tolist()]
-    second = [strings[i] for i in ids[1::2].tolist()]
+    name_of = tables.strings.__getitem__
+    first = list(map(name_of, ids[0::2].tolist()))
+    second = list(map(name_of, ids[1::2].tolist()))
+    if all(map(operator.le, first, second)):  # as the writer stores them
+        return frozenset(zip(first, second, strict=True))
     return frozenset((a, b) if a <= b else (b, a) for a, b in zip(first, second, strict=True))

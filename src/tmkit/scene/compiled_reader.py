@@ -80,8 +80,9 @@ def read_tables(mapped: MappedScene) -> Tables:
     try:
         types = [strings[i] for i in type_ids]
         rows = frame_ints.tolist()
-        names = [strings[row[fmt.F_NAME]] for row in rows]
-        parents = [strings[row[fmt.F_PARENT]] for row in rows]
+        name_of = strings.__getitem__
+        names = list(map(name_of, frame_ints[:, fmt.F_NAME].tolist()))
+        parents = list(map(name_of, frame_ints[:, fmt.F_PARENT].tolist()))
         metadata = SceneMetadata(
             sources=tuple(strings[i] for i in lists[sources_first : sources_first + sources_n]),
             robot_description=description,
