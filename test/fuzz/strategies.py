@@ -4,7 +4,8 @@ Inputs are :class:`FuzzCase` values: one or more files (relative paths and bytes
 the one the parser is given. They are built three ways:
 
 * :func:`mutated` — a real file (from ``config/`` or a corpus) with a few
-  :class:`Mutation` steps applied: bit flips, deletions, insertions of hostile
+  :class:`Mutation` steps applied: bit flips, deletions, insertions and overwrites
+  (binary formats: extreme 32- and 64-bit values over their fields) of hostile
   fragments (:data:`NUMBERS`, :data:`CONTROL`, :data:`NOT_UTF8`, format tokens),
   duplications and truncations of byte ranges, splices of lines from another real
   file, very long runs of one character;
@@ -46,8 +47,6 @@ NOT_UTF8: tuple[bytes, ...] = (
     *(b"\xe2\x82", b"\xf0\x9f", b"caf\xe9", b"\xa0"),
 )
 
-_KINDS = ("flip", "delete", "insert", "duplicate", "truncate", "splice", "long", "swap")
-
 
 @dataclass(frozen=True)
 class FuzzCase:
@@ -83,6 +82,8 @@ class Mutation:
             return data[:i] + bytes([data[i] ^ (1 << (self.to % 8))]) + data[i + 1 :]
         if self.kind == "delete":
             return data[:at] + data[at + 1 + self.to % 64 :]
+        if self.kind == "overwrite":  # same length: fields of binary formats stay aligned
+            return data[:at] + self.payload + data[at + len(self.payload) :]
         if self.kind in ("insert", "splice", "long"):
             return data[:at] + self.payload * self.count + data[at:]
         if self.kind == "duplicate":
@@ -102,10 +103,12 @@ def _text_bytes(items: Sequence[str]) -> list[bytes]:
     return [item.encode("utf-8", errors="surrogatepass") for item in items]
 
 
-def fragments(tokens: Sequence[str] = ()) -> st.SearchStrategy[bytes]:
+def fragments(tokens: Sequence[str] = (), raw: Sequence[bytes] = ()) -> st.SearchStrategy[bytes]:
     """A hostile fragment: a number spelling, a control character, a non-UTF-8
-    sequence, or one of the format's own ``tokens`` (keywords, punctuation)."""
+    sequence, one of the format's own ``tokens`` (keywords, punctuation) or ``raw``
+    bytes (extreme binary field values)."""
     pool = [*_text_bytes(NUMBERS), *_text_bytes(CONTROL), *NOT_UTF8, *_text_bytes(tokens)]
+    pool += [*raw, *raw, *raw]  # weighted: a binary format's own values matter most
     return st.one_of(
         st.sampled_from(pool),
         st.binary(min_size=1, max_size=8),
@@ -116,26 +119,31 @@ def fragments(tokens: Sequence[str] = ()) -> st.SearchStrategy[bytes]:
 def _lines_of(corpus: Sequence[bytes]) -> st.SearchStrategy[bytes]:
     """A run of 1..40 consecutive lines of one corpus file."""
 
+    files = st.sampled_from([data.split(b"\n") for data in corpus])
+    starts, counts = st.integers(0, 2**24), st.integers(1, 40)
+
     @st.composite
     def draw(data: st.DrawFn) -> bytes:
-        lines = data(st.sampled_from(corpus)).split(b"\n")
-        start = data(st.integers(0, max(0, len(lines) - 1)))
-        count = data(st.integers(1, 40))
-        return b"\n".join(lines[start : start + count]) + b"\n"
+        lines = data(files)
+        start = data(starts) % len(lines)
+        return b"\n".join(lines[start : start + data(counts)]) + b"\n"
 
     return draw()
 
 
-def mutations(corpus: Sequence[bytes], tokens: Sequence[str] = ()) -> st.SearchStrategy[Mutation]:
+def mutations(
+    corpus: Sequence[bytes], tokens: Sequence[str] = (), raw: Sequence[bytes] = ()
+) -> st.SearchStrategy[Mutation]:
     """One :class:`Mutation` (positions are any integers; see :meth:`Mutation.apply`)."""
     position = st.integers(0, 2**24)
-    fragment = fragments(tokens)
+    fragment = fragments(tokens, raw)
     long_run = st.sampled_from([b"a", b" ", b"9", b"(", b"[", b"{", b"-", b"\xff", b"x "])
     return st.one_of(
         st.builds(Mutation, st.just("flip"), position, st.integers(0, 7)),
         st.builds(Mutation, st.just("delete"), position, st.integers(0, 200)),
         st.builds(Mutation, st.just("insert"), position, st.just(0), fragment),
         st.builds(Mutation, st.just("insert"), position, st.just(0), fragment),
+        st.builds(Mutation, st.just("overwrite"), position, st.just(0), fragment),
         st.builds(
             Mutation,
             st.just("duplicate"),
@@ -163,22 +171,25 @@ class Corpus:
 
     files: tuple[tuple[str, bytes], ...]
     tokens: tuple[str, ...] = ()
-    extra: tuple[bytes, ...] = field(default=())  # more splice material
+    extra: tuple[bytes, ...] = field(default=())  # binary values to insert and overwrite
 
     def contents(self) -> list[bytes]:
-        return [data for _, data in self.files] + list(self.extra)
+        return [data for _, data in self.files]
 
 
 def mutated(corpus: Corpus, name: str, max_steps: int = 8) -> st.SearchStrategy[FuzzCase]:
     """A corpus file with 1..``max_steps`` mutations, written as ``name`` in the
     directory of the original (so its relative references still resolve)."""
 
+    files = st.sampled_from(corpus.files)
+    edits = st.lists(
+        mutations(corpus.contents(), corpus.tokens, corpus.extra), min_size=1, max_size=max_steps
+    )  # built once: strategies are validated when first drawn from
+
     @st.composite
     def draw(data: st.DrawFn) -> FuzzCase:
-        path, original = data(st.sampled_from(corpus.files))
-        steps = data(
-            st.lists(mutations(corpus.contents(), corpus.tokens), min_size=1, max_size=max_steps)
-        )
+        path, original = data(files)
+        steps = data(edits)
         content = original
         for step in steps:
             content = step.apply(content)

@@ -32,6 +32,7 @@ _FRAME = struct.Struct("<BQ")
 DECODE_ERRORS: tuple[type[BaseException], ...] = (
     McapError,
     ValueError,
+    OverflowError,  # a length too large to read (2^63 and more)
     struct.error,
     EOFError,
     RuntimeError,
