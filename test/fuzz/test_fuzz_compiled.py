@@ -81,7 +81,9 @@ def cases(workspace: Workspace) -> st.SearchStrategy[FuzzCase]:
 
 
 def load(path: Path) -> object:
-    return load_compiled(path)
+    graph = load_compiled(path)
+    # a compiled scene's frames are built on first use: build them all, as users do
+    return [(frame.geometry, frame.joint, frame.inertial) for frame in graph.frames()]
 
 
 TARGET = Target("compiled scenes", SceneError, cases, load, located="file")
