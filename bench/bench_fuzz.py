@@ -69,6 +69,7 @@ class Tally:
 def run(target: Target, workspace: Workspace, count: int, run_seed: int) -> tuple[Tally, float]:
     tally = Tally()
     strategy = target.cases(workspace)
+    started = time.perf_counter()
 
     @seed(run_seed)
     @settings(
@@ -83,8 +84,10 @@ def run(target: Target, workspace: Workspace, count: int, run_seed: int) -> tupl
         case = data.draw(strategy)
         outcome = check_twice_if_slow(target, workspace, case)
         tally.add(case, outcome)
+        if tally.count % 10_000 == 0:
+            rate = tally.count / (time.perf_counter() - started)
+            print(f"[fuzz]   {tally.count} inputs ({rate:.0f}/s)", file=sys.stderr, flush=True)
 
-    started = time.perf_counter()
     body()
     return tally, time.perf_counter() - started
 
