@@ -11,7 +11,15 @@ import pytest
 from tmkit.bag.definitions import MessageDefinition
 from tmkit.bag.errors import BagError
 from tmkit.bag.reader import iter_messages, open_recording
-from tmkit.bag.records import FRAME_HEADER, MAGIC, read_frames
+from tmkit.bag.records import (
+    FRAME_HEADER,
+    MAGIC,
+    MAX_CHUNK_BYTES,
+    DamagedRecord,
+    Frame,
+    parse_chunk,
+    read_frames,
+)
 from tmkit.bag.writer import BagWriter, TopicSpec, WriterOptions
 
 STRING = MessageDefinition("std_msgs/msg/String", "ros2msg", "string data\n")
@@ -59,3 +67,20 @@ def test_a_complete_file_with_such_a_chunk_names_the_file(tmp_path: Path) -> Non
     recording = open_recording(path)  # the summary is intact: chunks are read on demand
     with pytest.raises(BagError, match=r"damaged\.mcap"):
         list(iter_messages(recording))
+
+
+@pytest.mark.parametrize("size", [MAX_CHUNK_BYTES + 1, 2**62])
+def test_a_chunk_claiming_a_huge_uncompressed_size_is_damage(size: int) -> None:
+    """zstd sizes its output by the recorded size when the frame does not say: a damaged
+    size raised a raw MemoryError before the CRC could tell (fuzzing, 9 in 10^5)."""
+    import io
+
+    import zstandard
+
+    data = zstandard.ZstdCompressor(write_content_size=False).compress(b"x" * 64)
+    name = b"zstd"
+    body = struct.pack("<QQQI", 0, 0, size, 0) + struct.pack("<I", len(name)) + name
+    body += struct.pack("<Q", len(data)) + data
+    stream = io.BytesIO(struct.pack("<BQ", CHUNK, len(body)) + body)
+    with pytest.raises(DamagedRecord, match="chunk"):
+        parse_chunk(stream, Frame(0, CHUNK, len(body)))

@@ -40,7 +40,12 @@ DECODE_ERRORS: tuple[type[BaseException], ...] = (
     zlib.error,
     ZstdError,  # lz4 raises RuntimeError
 )
+#: Decompressing a chunk may also fail to allocate the size the chunk claims.
+_CHUNK_ERRORS: tuple[type[BaseException], ...] = (*DECODE_ERRORS, MemoryError)
 ChunkRecord = Schema | Channel | Message
+#: The largest uncompressed chunk a reader accepts (B): writers close chunks at a few MB
+#: (this project's at 4 MiB, rosbag2's and Foxglove's at about 1 MB by default).
+MAX_CHUNK_BYTES = 1 << 31
 _DATA_RECORDS = (Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE)
 
 
@@ -151,12 +156,24 @@ def chunk_start_time(stream: BinaryIO, frame: Frame) -> int:
 
 
 def parse_chunk(stream: BinaryIO, frame: Frame) -> tuple[Chunk, list[ChunkRecord]]:
-    """A chunk and the records inside it, decompressed and checked against its CRC."""
+    """A chunk and the records inside it, decompressed and checked against its CRC.
+
+    The decompressor sizes its output by the chunk's recorded uncompressed size, so a
+    size past :data:`MAX_CHUNK_BYTES` is damage (it would be allocated before the CRC
+    can tell), and so is a size this process cannot allocate."""
     try:
         chunk: Chunk = Chunk.read(_data_stream(read_body(stream, frame)))
+        if chunk.uncompressed_size > MAX_CHUNK_BYTES:
+            raise DamagedRecord(
+                frame.offset,
+                f"a chunk claims {chunk.uncompressed_size} bytes uncompressed "
+                f"(more than {MAX_CHUNK_BYTES})",
+            )
         records = breakup_chunk(chunk, validate_crc=True)
-    except DECODE_ERRORS as error:
-        raise DamagedRecord(frame.offset, f"a chunk is damaged ({error})") from error
+    except _CHUNK_ERRORS as error:
+        raise DamagedRecord(
+            frame.offset, f"a chunk is damaged ({str(error) or 'too large to decompress here'})"
+        ) from error
     return chunk, [r for r in records if isinstance(r, Schema | Channel | Message)]
 
 
