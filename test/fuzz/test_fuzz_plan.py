@@ -23,12 +23,17 @@ def corpus(workspace: Workspace) -> Corpus:
     return Corpus(tuple((f"corpus/{p.name}", p.read_bytes()) for p in files), TOKENS)
 
 
+_NUMBER = numbers()
+_COUNTS = st.sampled_from([1, 2, 7, 100, 3000])
+_ROWS = st.sampled_from([1, 2, 10, 1000])
+
+
 @st.composite
 def generated(draw: st.DrawFn) -> FuzzCase:
     """Motions with hostile numbers, very many variables or waypoints, long lines."""
-    n = numbers()
-    count = draw(st.sampled_from([1, 2, 7, 100, 3000]))
-    rows = draw(st.sampled_from([1, 2, 10, 1000]).filter(lambda r: r * count <= 30_000))
+    n = _NUMBER
+    count = draw(_COUNTS)
+    rows = min(draw(_ROWS), 30_000 // count)
     variables = " ".join(f"v{i}" for i in range(count))
     row = "p " + " ".join(draw(n) for _ in range(min(count, 8))) + " 0" * max(0, count - 8)
     text = f"m {variables}\n" + (row + "\n") * rows

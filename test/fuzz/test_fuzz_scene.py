@@ -40,6 +40,9 @@ def _single(text: str, how: str) -> FuzzCase:
     return FuzzCase(((name, text.encode("utf-8", "surrogatepass")),), name, how)
 
 
+_NUMBER = numbers()
+
+
 @st.composite
 def include_graphs(draw: st.DrawFn, real: Corpus) -> FuzzCase:
     """2..4 files including each other (cycles, self-includes, diamonds), real
@@ -114,7 +117,7 @@ _DEEP = {
 @st.composite
 def hostile_values(draw: st.DrawFn) -> FuzzCase:
     """Frames and geometry whose numbers are NaN, infinite, huge, tiny or malformed."""
-    n = numbers()
+    n = _NUMBER
     attributes = [
         f"translation [{draw(n)}, {draw(n)}, {draw(n)}];",
         f"rpy [{draw(n)}, {draw(n)}, {draw(n)}];",

@@ -73,11 +73,14 @@ def _entity_bomb(levels: int) -> str:
     return f"<!DOCTYPE robot [{''.join(entities)}]>{robot}"
 
 
+_NUMBER = numbers()
+
+
 @st.composite
 def structural(draw: st.DrawFn) -> FuzzCase:
     """Deep XML, long kinematic chains, mimic cycles, entity expansion, odd numbers."""
     depth = draw(DEPTHS)
-    n = numbers()
+    n = _NUMBER
     kind = draw(st.sampled_from(["xml depth", "chain", "mimic cycle", "entities", "numbers"]))
     if kind == "xml depth":
         text = '<robot name="r"><link name="a">' + "<visual>" * depth + "</visual>" * depth
