@@ -113,9 +113,20 @@ def wait_for(predicate: Callable[[], object], timeout: float = 10.0) -> object:
     raise TimeoutError("condition not met")
 
 
+def running(names: list[str], collector: Collector) -> None:
+    """Wait until each node's script has installed its signal handlers: it writes "to
+    stderr" once they are (a signal during the interpreter's start-up kills it with
+    "Fatal Python error: init_import_site" instead, as seen on a loaded machine)."""
+    wait_for(
+        lambda: all((n, Stream.STDERR, "to stderr") in collector.lines for n in names),
+        timeout=60.0,
+    )
+
+
 def stop_when_all_up(names: list[str], collector: Collector) -> Callable[[Supervisor], None]:
     def during(supervisor: Supervisor) -> None:
         wait_for(lambda: all(collector.of(EventKind.UP, n) for n in names))
+        running(names, collector)
         time.sleep(0.2)
         supervisor.request_stop("test done")
 
@@ -276,7 +287,7 @@ def test_stopping_escalates_from_sigint_to_sigterm_to_sigkill(tmp_path: Path) ->
 
     def stop(supervisor: Supervisor) -> None:
         wait_for(lambda: len(collector.of(EventKind.UP)) == 2)
-        time.sleep(0.3)  # the scripts install their handlers first
+        running(["stubborn", "polite"], collector)
         began.append(time.monotonic())
         supervisor.request_stop("test done")
 
@@ -303,7 +314,7 @@ def test_a_second_stop_request_hurries_to_the_next_signal(tmp_path: Path) -> Non
 
     def stop_twice(supervisor: Supervisor) -> None:
         wait_for(lambda: collector.of(EventKind.UP))
-        time.sleep(0.3)
+        running(["deaf"], collector)
         began.append(time.monotonic())
         supervisor.request_stop("first")
         time.sleep(0.3)
