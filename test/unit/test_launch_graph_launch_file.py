@@ -50,7 +50,7 @@ def test_the_launch_file_imports_without_launch_installed() -> None:
     # The point of this test here: ROS's launch package is not installed. (`python -m
     # pytest` puts the checkout on sys.path, where launch/ is a namespace package.)
     spec = importlib.util.find_spec("launch")
-    assert spec is None or spec.origin is None and spec.loader is None
+    assert spec is None or (spec.origin is None and spec.loader is None)
     module = load_launch_file()
     assert module.DEFAULT_GRAPH.name == "default.yaml"
     with pytest.raises(ImportError):
