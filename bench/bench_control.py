@@ -28,13 +28,15 @@ Prints ``figure | goal | measured`` rows:
   the scene believes them, plans the Sussman anomaly through /planner/plan (the same
   seed for the motion planners) and executes it through /control/execute. A run
   succeeds when the execution does and every object ends within 1 cm of where the plan
-  puts it; the placement error of each object is its true final position
-  (/sim/object_poses) against the plan's, median and max over the runs, horizontally
-  (how well it was put) and in space (with its height: the blocks semantics release a
-  block 2 mm over its support, so a stack's top block rests ~6 mm under the plan's
-  pose); the real-time
-  factor is simulated over wall time while executing, with the controller answering
-  every joint state (the lockstep handshake), i.e. with the nodes in the loop.
+  puts it. The offsets are drawn for each object on its own, so a block on another may
+  overhang it by up to twice the offset: a finger can land on the block below. The
+  placement error of each object is its true final position (/sim/object_poses)
+  against the plan's, median and max over the runs that succeeded: horizontally (how
+  well it was put) and in space (with its height: the blocks semantics release a block
+  2 mm over its support, so a stack's top block rests ~6 mm under the plan's pose).
+  The real-time factor is simulated over wall time while executing, with the
+  controller answering every joint state (the lockstep handshake): the nodes in the
+  loop.
 
 The machine is shared (two cores): expect noise, and outliers from other jobs.
 """
@@ -331,16 +333,17 @@ def execution_figures(runs: list[SeedRun], random_offset: float) -> list[tuple[s
             f"{len(ok)} of {len(runs)}" + (f" ({failures})" if failures else ""),
         )
     ]
-    names = sorted({n for r in runs for n in r.placement})
+    # where a run failed, its objects were not put anywhere: placement is of the others
+    names = sorted({n for r in ok for n in r.placement})
 
     def spread(values: list[float]) -> str:
         return (
             f"median {np.median(values) * 1e3:.2f} mm, max {max(values) * 1e3:.2f} mm "
-            f"({len(values)} runs)"
+            f"({len(values)} runs that succeeded)"
         )
 
     for name in names:
-        placed = [r for r in runs if name in r.placement]
+        placed = [r for r in ok if name in r.placement]
         heights = [r.height[name] for r in placed]
         rows += [
             (
