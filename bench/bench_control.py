@@ -46,6 +46,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -299,7 +300,7 @@ def execution_run(seed: int, random_offset: float, cache: Path) -> SeedRun:
             probe.close()
             context.try_shutdown()
     if run.plan.error_code != 0:
-        failure = f"planning failed ({run.plan.error_code}): {run.plan.error_message}"
+        failure = f"planning failed ({run.plan.error_code}): {run.plan.error_message} ({out})"
         return SeedRun(seed, failure, {}, {}, {}, 0.0, 0.0, 0.0, 0.0)
     planned = plan_final_positions(run.plan.plan_text, [SUSSMAN_START])
     placement = {n: float(np.linalg.norm(final[n][:3] - p)) for n, p in planned.items()}
@@ -310,6 +311,10 @@ def execution_run(seed: int, random_offset: float, cache: Path) -> SeedRun:
     far = [n for n, e in placement.items() if e > GOAL_TOLERANCE_M]
     if not failure and far:
         failure = "off the goal: " + ", ".join(f"{n} {placement[n] * 1e3:.1f} mm" for n in far)
+    if failure:
+        failure += f" (logs and recording in {out})"
+    else:
+        shutil.rmtree(out, ignore_errors=True)
     return SeedRun(
         seed,
         failure,
