@@ -174,3 +174,16 @@ def test_any_text_parses_or_fails_with_a_plan_error(text: str) -> None:
         parse_plan(text)
     except PlanError as error:
         assert str(error).startswith("<plan>:")
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(alphabet=st.characters(codec="utf-8", exclude_characters="\n"), max_size=60))
+def test_words_and_columns_are_those_of_whitespace_splitting(raw: str) -> None:
+    """The tokenizer is a regular expression (a character loop took 1.5 s for a 15 MB
+    plan found by fuzzing); its words are str.split()'s, at their columns."""
+    from tmkit.plan.text import _tokenize
+
+    line = _tokenize(1, raw)
+    code = raw.split("#", 1)[0]
+    assert line.tokens == tuple(code.split())
+    assert all(code[c - 1 :].startswith(t) for t, c in zip(line.tokens, line.columns, strict=True))

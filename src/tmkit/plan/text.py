@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -54,22 +55,13 @@ class _Line:
     columns: tuple[int, ...]  # 1-based column of each token
 
 
+_WORD = re.compile(r"\S+")  # \S: what str.isspace() calls not whitespace
+
+
 def _tokenize(number: int, raw: str) -> _Line:
     code = raw.split("#", 1)[0]
-    tokens: list[str] = []
-    columns: list[int] = []
-    i = 0
-    while i < len(code):
-        if code[i].isspace():
-            i += 1
-            continue
-        j = i
-        while j < len(code) and not code[j].isspace():
-            j += 1
-        tokens.append(code[i:j])
-        columns.append(i + 1)
-        i = j
-    return _Line(number, raw, tuple(tokens), tuple(columns))
+    words = list(_WORD.finditer(code))  # a regular expression: long lines stay cheap
+    return _Line(number, raw, tuple(w.group() for w in words), tuple(w.start() + 1 for w in words))
 
 
 def _lines(text: str) -> list[str]:
