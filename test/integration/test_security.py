@@ -350,6 +350,9 @@ def in_namespace(
         process.stop()
 
 
+# Slow: discovery over the link and a whole plan and execution take 40 s on a quiet
+# machine and minutes on a loaded one (run with --run-slow).
+@pytest.mark.slow
 def test_the_graph_split_over_a_link_plans_and_executes(
     link: Link,
     node_env: dict[str, str],

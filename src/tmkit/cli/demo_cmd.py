@@ -19,12 +19,14 @@ import time
 from pathlib import Path
 from typing import Any
 
-from tmkit.cli.demo_stages import STAGES, DemoRun, StageError, say
+from tmkit.cli.demo_stages import STAGES, DemoRun, StageError, say, wait_until_recorded
 from tmkit.errors import TmkitError
 
 DEFAULT_DEMO = "table"
 #: Stages that run after the graph has stopped (they read its finished recording).
 AFTER_GRAPH = ("render",)
+#: s to wait before stopping the graph for the recorder to subscribe to every topic.
+RECORDER_TIMEOUT = 20.0
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -102,6 +104,10 @@ def _run_demo(spec: Any, out: Path) -> int:
                 STAGES[stage](run)
                 session.check()
                 run.timings.append((stage, time.monotonic() - t0))
+            recorders = [n.name for n in graph.nodes if n.executable == "recorder"]
+            if recorders:
+                others = {n.name for n in graph.nodes} - set(recorders)
+                wait_until_recorded(run, recorders[0], others, RECORDER_TIMEOUT)
         except GraphError as error:
             raise StageError(f"stage {stage} failed: {error}") from None
         except StageError as error:

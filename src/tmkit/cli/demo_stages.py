@@ -250,6 +250,28 @@ def _check_placement(run: DemoRun) -> None:
         )
 
 
+def wait_until_recorded(run: DemoRun, recorder: str, nodes: set[str], timeout: float) -> None:
+    """Before the graph stops: wait (up to ``timeout`` s) until the node ``recorder``
+    subscribes to every topic the graph's ``nodes`` publish, so a short run loses no topic
+    to the recorder's discovery still under way; name the topics it never heard."""
+    deadline = time.monotonic() + timeout
+    missing: list[str] = []
+    while True:
+        missing = []
+        for topic, _ in run.node.get_topic_names_and_types():
+            publishers = {p.node_name for p in run.node.get_publishers_info_by_topic(topic)}
+            if not publishers & nodes:
+                continue
+            readers = {s.node_name for s in run.node.get_subscriptions_info_by_topic(topic)}
+            if recorder not in readers:
+                missing.append(topic)
+        if not missing or time.monotonic() > deadline:
+            break
+        run.executor.spin_once(timeout_sec=0.1)
+    if missing:
+        say(f"  the recorder did not subscribe to {', '.join(sorted(missing))} in {timeout:g} s")
+
+
 STAGES: dict[str, Callable[[DemoRun], None]] = {
     "scene": stage_scene,
     "plan": stage_plan,
