@@ -41,6 +41,11 @@ from tmkit.scene.graph import SceneGraph
 from tmkit_control.realtime import run_on_arrivals, run_wall_clock, try_realtime_priority
 from tmkit_control.shared import Layout, Seqlock, SharedArrays
 
+#: On sim time, wall-clock seconds without a joint state, in lost timeouts, after which
+#: the states count as lost whatever the simulated clock says (a killed simulation stops
+#: its clock too). Generous: a lockstep simulation may be stepped slowly.
+SILENT_SIMULATION = 5.0
+
 #: Status scalars, in order, in ``status.scalars``.
 STATUS_FIELDS = (
     "tag", "state", "code", "stopping", "progress", "segment_time", "tracking_error",
@@ -170,15 +175,21 @@ class _Loop:
         return command.qp_time
 
     def idle(self) -> None:
-        """Sim time without a new state: lost once the simulation clock moved on by the
-        timeout and none came for as long on the wall clock either."""
+        """Sim time without a new state: stale once the simulation clock moved on by the
+        state timeout and none came for as long on the wall clock either; lost when no
+        state came for ``SILENT_SIMULATION`` × the lost timeout on the wall clock (the
+        simulation and its clock are gone: simulated time no longer tells)."""
         controller = self.controller
         if not controller.initialized or self.state.read(self._state_in) < 0:
             return
-        timeout = self.config.controller.state_timeout
-        age = float(self.clock_now[0]) - float(self.meta[0])
-        if age > timeout and time.monotonic() - float(self.meta[1]) > timeout:
-            self._step(float(self.clock_now[0]), self.config.period, age, self.config.period)
+        settings = self.config.controller
+        now = float(self.clock_now[0])
+        age = now - float(self.meta[0])
+        wall_age = time.monotonic() - float(self.meta[1])
+        if age > settings.state_timeout and wall_age > settings.state_timeout:
+            self._step(now, self.config.period, age, self.config.period)
+        elif wall_age > SILENT_SIMULATION * settings.lost_timeout:
+            self._step(now, self.config.period, wall_age, self.config.period)
 
     def _write_status(self, command: Any) -> None:
         status: LoopStatus = self.controller.status

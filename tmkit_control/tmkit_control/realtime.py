@@ -95,8 +95,10 @@ def run_on_arrivals(
             idle()
             continue
         current = stamp()
-        if current <= last_stamp:
-            continue  # the same state again (or time went back: a reset)
+        if current == last_stamp:
+            continue  # the same state again
+        if current < last_stamp:
+            last_stamp = -1.0  # time went back (a reset or restarted simulation): anew
         dt = step if last_stamp < 0.0 else min(current - last_stamp, 10.0 * step)
         last_stamp = current
         now = clock()
