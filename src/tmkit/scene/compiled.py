@@ -17,7 +17,6 @@ from __future__ import annotations
 import mmap
 import os
 import stat
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +25,7 @@ import numpy as np
 import xxhash
 
 from tmkit.scene import compiled_format as fmt
+from tmkit.scene.atomic import write_atomically
 from tmkit.scene.compiled_graph import graph_of
 from tmkit.scene.compiled_reader import read_tables
 from tmkit.scene.compiled_writer import encode
@@ -50,28 +50,13 @@ def write_compiled(graph: SceneGraph, path: str | Path, base: SceneGraph | None 
     """Write ``graph`` (without the frames and pairs of ``base``) to ``path``
     atomically; the number of bytes written."""
     content = encode(SceneFragment.of_graph(graph, exclude=base))
-    target = Path(path)
-    try:
-        handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
-    except OSError as error:
-        raise SceneError(
-            f"cannot write {target}: {error.strerror}",
-            expected="an existing, writable directory for the output",
-        ) from None
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(content)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, target)
-    except OSError as error:
-        Path(temporary).unlink(missing_ok=True)
-        raise SceneError(
-            f"cannot write {target}: {error.strerror}", expected="a writable output path"
-        ) from None
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    write_atomically(
+        Path(path),
+        content,
+        what="",
+        no_directory="an existing, writable directory for the output",
+        no_write="a writable output path",
+    )
     return len(content)
 
 

@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from tmkit.errors import SourceLocation, location_in_text, one_of
+from tmkit.scene.atomic import write_atomically
 from tmkit.scene.errors import SceneError
 from tmkit.scene.graph import SceneGraph
 
@@ -115,25 +114,13 @@ def write_state(path: str | Path, state: SceneState) -> None:
         ],
     }
     content = (json.dumps(document, indent=1) + "\n").encode()
-    try:
-        handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
-    except OSError as error:
-        raise SceneError(
-            f"cannot write the scene state {target}: {error.strerror}",
-            expected="an existing, writable directory for the state file",
-        ) from None
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(content)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, target)
-    except OSError as error:
-        Path(temporary).unlink(missing_ok=True)
-        raise SceneError(
-            f"cannot write the scene state {target}: {error.strerror}",
-            expected="a writable file system with free space",
-        ) from None
+    write_atomically(
+        target,
+        content,
+        what="the scene state ",
+        no_directory="an existing, writable directory for the state file",
+        no_write="a writable file system with free space",
+    )
 
 
 def read_state(path: str | Path) -> SceneState | None:
