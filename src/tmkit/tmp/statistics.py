@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import resource
 import sys
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 from tmkit.task.pipeline import Statistics
 
@@ -76,23 +76,9 @@ class Counters:
     motion_timeout: float = 0.0
 
     def freeze(self, total_time: float, stages: Statistics) -> TmpStatistics:
+        """The run's statistics: this tally (field by field) and what only the end knows."""
         return TmpStatistics(
-            total_time=total_time,
-            task_time=self.task_time,
-            motion_time=self.motion_time,
-            verify_time=self.verify_time,
-            horizon=self.horizon,
-            task_plans=self.task_plans,
-            refinements_tried=self.refinements_tried,
-            refinements_failed=self.refinements_failed,
-            cache_hits=self.cache_hits,
-            constraints=self.constraints,
-            verification_failures=self.verification_failures,
-            ground_actions=self.ground_actions,
-            ground_fluents=self.ground_fluents,
-            motion_timeout=self.motion_timeout,
-            peak_memory=peak_memory(),
-            stages=stages,
+            total_time=total_time, peak_memory=peak_memory(), stages=stages, **asdict(self)
         )
 
 
