@@ -39,9 +39,11 @@ from tmkit.semantics import (
     RefinementError,
     Semantics,
     allow_touch,
+    angle_between,
     box_of,
     cartesian,
     end_touch,
+    failed,
     frame,
     frames_of_type,
     grid_index,
@@ -50,9 +52,11 @@ from tmkit.semantics import (
     motion_to_configuration,
     motion_to_pose,
     nop,
+    raised,
     reparent,
     tf_abs,
     tf_rel,
+    top_down,
     transform,
     translate,
     yaw_of,
@@ -130,7 +134,9 @@ def support_of(scene, block):
 
 
 def locations(scene):
-    names = [mangle(s.name, i, j) for s in frames_of_type(scene, "surface") for i, j in cells(scene, s)]
+    names = [
+        mangle(s.name, i, j) for s in frames_of_type(scene, "surface") for i, j in cells(scene, s)
+    ]
     for block in blocks(scene):
         if frame(scene, block).parent != RIGHT.tip:
             place = support_of(scene, block)
@@ -176,31 +182,10 @@ def goal(scene, config):
 
 
 # ------------------------------------------------------------------ refinement
-def top_down(position, yaw):
-    """The hand at ``position`` with its z axis down and its x axis at ``yaw``."""
-    return transform(position, rpy=(math.pi, 0.0, yaw))
-
-
-def raised(T, height):
-    T = np.array(T)
-    T[2, 3] += height
-    return T
-
-
-def angle_between(a, b):
-    return abs(math.remainder(a - b, 2.0 * math.pi))
-
-
 def by_hand_yaw(where, poses):
     """``poses`` of the hand, the nearest to the hand's current yaw first."""
     yaw = yaw_of(tf_abs(where, RIGHT.tip))
     return sorted(poses, key=lambda T: angle_between(yaw_of(T), yaw))[:ATTEMPTS]
-
-
-def failed(what, failures):
-    frames = tuple(pair for f in failures for pair in f.colliding_frames)
-    reasons = "; ".join(f.message for f in failures)
-    return RefinementError(f"{what}: {reasons}", colliding_frames=frames)
 
 
 def open_hand(start):

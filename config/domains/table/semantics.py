@@ -38,8 +38,6 @@ the horizon being searched.
 import math
 from typing import NamedTuple
 
-import numpy as np
-
 from tmkit.scene.geometry import Box, Cylinder
 from tmkit.semantics import (
     Arm,
@@ -47,17 +45,21 @@ from tmkit.semantics import (
     RefinementError,
     Semantics,
     allow_touch,
+    angle_between,
     cartesian,
     end_touch,
+    failed,
     frame,
     frames_of_type,
     inverse_of,
     motion_to_configuration,
     motion_to_pose,
     nop,
+    raised,
     reparent,
     tf_abs,
     tf_rel,
+    top_down,
     transform,
     translate,
     yaw_of,
@@ -273,27 +275,6 @@ def goal(scene, config):
 
 
 # ------------------------------------------------------------------ refinement
-def top_down(position, yaw):
-    """The hand at ``position`` with its z axis down and its x axis at ``yaw``."""
-    return transform(position, rpy=(math.pi, 0.0, yaw))
-
-
-def raised(T, height):
-    T = np.array(T)
-    T[2, 3] += height
-    return T
-
-
-def angle_between(a, b):
-    return abs(math.remainder(a - b, 2.0 * math.pi))
-
-
-def failed(what, failures):
-    frames = tuple(pair for f in failures for pair in f.colliding_frames)
-    reasons = "; ".join(f.message for f in failures)
-    return RefinementError(f"{what}: {reasons}", colliding_frames=frames)
-
-
 def open_hand(start, hand):
     """``start``, then ``hand`` opening wide if it is not open already."""
     wide = start.final_scene.variables[hand.finger].upper

@@ -38,6 +38,7 @@ from tmkit.semantics.context import RefinementContext
 from tmkit.semantics.errors import RefinementError, SemanticsError
 from tmkit.semantics.facts import task_problem
 from tmkit.semantics.fragment import Fragment, SegmentRecord
+from tmkit.semantics.grasping import angle_between, failed, raised, top_down
 from tmkit.semantics.loader import load_semantics
 from tmkit.semantics.names import action_text, grid_index, mangle, unmangle
 from tmkit.semantics.queries import (
@@ -66,10 +67,12 @@ __all__ = [
     "SemanticsError",
     "action_text",
     "allow_touch",
+    "angle_between",
     "box_of",
     "cartesian",
     "end_touch",
     "fail",
+    "failed",
     "frame",
     "frames_of_type",
     "grid_index",
@@ -79,10 +82,12 @@ __all__ = [
     "motion_to_configuration",
     "motion_to_pose",
     "nop",
+    "raised",
     "reparent",
     "task_problem",
     "tf_abs",
     "tf_rel",
+    "top_down",
     "transform",
     "translate",
     "unmangle",
