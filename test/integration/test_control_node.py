@@ -244,10 +244,17 @@ def test_stale_joint_states_pause_then_fail_and_hold(
         age_ms = float(result.error_string.split("none for ")[1].split(" ms")[0])
         # Paused from the first tick past 20 ms; failed on the first past lost_timeout (1 s).
         assert 1000.0 < age_ms < 1100.0
+        # The result and the state topic are separate streams: wait for the state that
+        # reports the failure rather than assume it arrived before the result.
+        probe.spin_until(
+            lambda: "the motion failed; holding" in states[-1].fault,
+            5.0,
+            "the controller state reporting the failure",
+        )
         faulted = [s for s in states if s.fault]
         assert faulted and "joint states stale" in faulted[0].fault
         assert "the motion pauses" in faulted[0].fault
-        assert "the motion failed; holding" in faulted[-1].fault and faulted[-1].holding
+        assert faulted[-1].holding
         probe.spin_for(1.0)
         seen = len(commands)
         probe.spin_for(0.5)
