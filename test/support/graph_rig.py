@@ -237,11 +237,29 @@ class GraphClient:
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.01)
 
-    def call(self, client: Any, request: Any, timeout: float = 10.0) -> Any:
+    def call(
+        self, client: Any, request: Any, timeout: float = 10.0, resend: float | None = None
+    ) -> Any:
+        """The answer of ``client`` to ``request`` within ``timeout`` s. ``resend`` (s):
+        send an idempotent request again when that long passes unanswered. A server
+        that was just restarted needs it: the killed server's endpoints stay matched
+        until their DDS lease runs out, so the client counts the service as ready and
+        the first request may go only to the dead server (the new server's request
+        reader, volatile, never sees it)."""
         self.spin_until(client.service_is_ready, timeout, f"service {client.srv_name}")
-        future = client.call_async(request)
-        self.spin_until(future.done, timeout, f"the answer of {client.srv_name}")
-        return future.result()
+        deadline = time.monotonic() + timeout
+        while True:
+            future = client.call_async(request)
+            end = deadline if resend is None else min(deadline, time.monotonic() + resend)
+            while not future.done() and time.monotonic() < end:
+                self.executor.spin_once(timeout_sec=0.02)
+            if future.done():
+                return future.result()
+            client.remove_pending_request(future)
+            if time.monotonic() >= deadline:
+                raise TimeoutError(
+                    f"timed out after {timeout:.0f} s waiting for the answer of {client.srv_name}"
+                )
 
     def watched(self, client: Any, goal: Any, name: str, **options: Any) -> Any:
         """A :class:`tmkit.cli.goal_watch.WatchedGoal` of ``goal`` on ``client``."""
