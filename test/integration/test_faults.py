@@ -292,10 +292,6 @@ def test_a_planner_killed_while_planning_is_detected_and_restarted(
     assert outcome.ok and outcome.result.error_code == Plan.Result.UNKNOWN_DOMAIN
 
 
-# Slow, and known to fail intermittently (2 of 4 runs today, on a loaded machine): the
-# restarted scene node's /scene/get_scene sometimes goes unanswered for 30 s. Run with
-# --run-slow; the cause is not found yet.
-@pytest.mark.slow
 def test_a_killed_scene_node_restarts_with_its_revision_and_reparents(
     graph: LaunchedGraph, client: GraphClient
 ) -> None:
@@ -316,7 +312,9 @@ def test_a_killed_scene_node_restarts_with_its_revision_and_reparents(
     graph.wait_err(r"\[launch\] scene: died \(killed by SIGKILL\)", 10.0)
     up = graph.wait_restarted("scene", RESTART_S, ups)
     figure("scene killed -> up again (state restored)", up - killed)
-    after = client.call(client.get_scene, GetScene.Request(), timeout=30.0).scene
+    # The first request may reach only the killed node's endpoints, still matched until
+    # their lease runs out: GetScene is idempotent, so it is sent again (see call).
+    after = client.call(client.get_scene, GetScene.Request(), timeout=30.0, resend=2.0).scene
     assert after.revision == revision
     parents = {f.name: f.parent for f in after.frames}
     assert parents["block_f"] in ("", "world")  # the root is written as ""
@@ -392,10 +390,6 @@ def test_a_controller_killed_mid_motion_leaves_the_arm_held(
     assert outcome.ok and outcome.result.error_code == FollowJointTrajectory.Result.SUCCESSFUL
 
 
-# Slow, and known to fail intermittently: on simulated time (the default graph's
-# controller) a killed and restarted simulation does not always end the running goal
-# within 30 s. Run with --run-slow.
-@pytest.mark.slow
 def test_a_simulation_killed_mid_motion_fails_it_and_holds(
     graph: LaunchedGraph, client: GraphClient, joints: Joints
 ) -> None:
@@ -423,15 +417,20 @@ def test_a_simulation_killed_mid_motion_fails_it_and_holds(
     assert outcome.ok, outcome.lost  # the controller lives: a real result
     result = outcome.result
     # The default graph's controller runs on the simulation's clock, which died with it:
-    # the motion ends when the restarted simulation's time starts over (its state is the
-    # start state: a tolerance fails) or after 5 lost timeouts without a state on the
-    # wall clock (STATE_LOST, reported as a path tolerance violation), whichever first.
-    assert result.error_code in (
-        FollowJointTrajectory.Result.PATH_TOLERANCE_VIOLATED,
-        FollowJointTrajectory.Result.GOAL_TOLERANCE_VIOLATED,
+    # the motion fails (STATE_LOST, reported as a path tolerance violation) when the
+    # restarted simulation's time starts over, or after 5 lost timeouts without a state
+    # on the wall clock, whichever comes first.
+    assert result.error_code == FollowJointTrajectory.Result.PATH_TOLERANCE_VIOLATED
+    assert (
+        "the simulation's clock went back" in result.error_string
+        or "joint states stopped arriving" in result.error_string
     ), result.error_string
-    faulted = [s for s in states[seen:] if s.fault or s.holding]
-    assert faulted and faulted[-1].holding
+    assert failed < 20.0
+    # the controller decelerates to rest, then reports that it holds (the state topic
+    # is a stream of its own: wait for it)
+    client.spin_until(
+        lambda: any(s.holding for s in states[seen:]), 10.0, "a controller state: holding"
+    )
     figure("simulation killed -> motion failed (controller on simulated time)", failed)
     # the commands stop changing: the controller decelerated and holds
     client.spin_for(0.5)
@@ -479,6 +478,8 @@ def test_killing_nodes_while_a_planned_plan_executes(
         else:
             assert outcome.ok and outcome.result.error_code != 0
         graph.wait_restarted(victim, RESTART_S, ups)
-        revision = client.call(client.get_scene, GetScene.Request(), timeout=30.0).scene.revision
+        revision = client.call(
+            client.get_scene, GetScene.Request(), timeout=30.0, resend=2.0
+        ).scene.revision
         assert revision >= 1
     assert math.isfinite(joints.right_arm().sum())

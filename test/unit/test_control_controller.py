@@ -12,7 +12,12 @@ import pytest
 from support.control_scenes import ARM_HOME, ARM_JOINTS, ServoPlant, arm_graph
 
 from tmkit.control.codes import ResultCode
-from tmkit.control.controller import Controller, ControllerSettings, SegmentState
+from tmkit.control.controller import (
+    CLOCK_WENT_BACK,
+    Controller,
+    ControllerSettings,
+    SegmentState,
+)
 from tmkit.control.errors import ControlError
 from tmkit.control.joints import JointSet
 from tmkit.control.motion import Interpolation, build_motion
@@ -136,6 +141,24 @@ def test_lost_joint_states_fail_the_segment_and_hold() -> None:
     rig.run(0.01)  # fresh states again: the fault clears, the robot still holds
     assert not status.fault and not status.lost
     assert status.state is SegmentState.FAILED
+
+
+def test_a_clock_that_goes_back_fails_the_running_segment_and_holds() -> None:
+    rig = Rig()
+    rig.controller.clock_went_back()  # no segment: nothing to fail, it holds
+    assert rig.controller.status.state is SegmentState.IDLE
+    rig.controller.submit(rig.segment(ARM_HOME + 0.5))
+    rig.run(0.3)
+    status = rig.controller.status
+    assert status.state is SegmentState.RUNNING
+    rig.controller.clock_went_back()  # a restarted simulation: its time starts over
+    rig.t = 0.0
+    assert status.code is ResultCode.STATE_LOST and status.state is SegmentState.FAILED
+    assert status.fault_age == CLOCK_WENT_BACK and not status.fault
+    rig.run(1.0)  # decelerates within the limits, then holds
+    held = rig.run(0.2)
+    assert np.abs(held[-1] - held[0]).max() < 1e-12
+    assert not status.stopping and status.state is SegmentState.FAILED
 
 
 def test_settings_reject_a_lost_timeout_below_the_state_timeout() -> None:

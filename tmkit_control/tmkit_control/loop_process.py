@@ -174,6 +174,12 @@ class _Loop:
         self._write_status(command)
         return command.qp_time
 
+    def clock_went_back(self) -> None:
+        """Sim time went back: a running motion fails and the controller holds (see
+        :meth:`~tmkit.control.controller.Controller.clock_went_back`)."""
+        if self.controller.initialized:
+            self.controller.clock_went_back()
+
     def idle(self) -> None:
         """Sim time without a new state: stale once the simulation clock moved on by the
         state timeout and none came for as long on the wall clock either; lost when no
@@ -258,6 +264,7 @@ class _Loop:
                 step=config.period,
                 idle=self.idle,
                 between=self.between,
+                went_back=self.clock_went_back,
             )
         else:
             self.outbox.send(("scheduling", try_realtime_priority(config.priority)))

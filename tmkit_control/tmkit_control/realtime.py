@@ -81,10 +81,13 @@ def run_on_arrivals(
     step: float,
     idle: Callable[[], None],
     between: Callable[[], None],
+    went_back: Callable[[], None],
     poll: float = 0.005,
 ) -> None:
     """Tick once per new joint state (``wait(timeout)`` returns whether one came; its
-    stamp is ``stamp()``), until ``stop[0]`` is set."""
+    stamp is ``stamp()``), until ``stop[0]`` is set; ``went_back`` is called before the
+    first tick of a state stamped earlier than the one before (the simulation was
+    restarted or reset)."""
     clock = time.monotonic
     last_stamp = -1.0
     previous = clock()
@@ -99,6 +102,7 @@ def run_on_arrivals(
             continue  # the same state again
         if current < last_stamp:
             last_stamp = -1.0  # time went back (a reset or restarted simulation): anew
+            went_back()
         dt = step if last_stamp < 0.0 else min(current - last_stamp, 10.0 * step)
         last_stamp = current
         now = clock()

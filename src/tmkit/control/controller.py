@@ -76,6 +76,11 @@ class ControllerSettings:
             )
 
 
+#: :attr:`LoopStatus.fault_age` of a segment that failed because the loop's clock went
+#: back (on simulated time: the simulation was restarted or reset).
+CLOCK_WENT_BACK = -1.0
+
+
 class LoopStatus:
     """Written by the loop each tick; read by other threads (values, not locks: each
     field is one reference assignment). Errors in rad or m, times in s."""
@@ -94,7 +99,9 @@ class LoopStatus:
         self.failed_error = 0.0
         self.failed_limit = 0.0
         self.fault = False  # joint state older than state_timeout: the segment pauses
-        self.fault_age = 0.0  # the state's age in the latest faulty tick
+        # The state's age in the latest faulty tick; CLOCK_WENT_BACK when a segment
+        # failed because the loop's clock went back.
+        self.fault_age = 0.0
         self.lost = False  # older than lost_timeout: a running segment failed
         self.ticks = 0
         self.reference = np.zeros(n)  # joint reference at the end of the last tick
@@ -148,6 +155,17 @@ class Controller:
             self._stop_requested = True
 
     # ------------------------------------------------------------ the loop
+    def clock_went_back(self) -> None:
+        """The loop's clock went back (on simulated time: a restarted or reset
+        simulation, whose state is no longer the one the motion ran from): a running
+        segment fails (``STATE_LOST``, with ``fault_age`` :data:`CLOCK_WENT_BACK`) and
+        the controller decelerates to rest and holds. Called between ticks, on the
+        loop's thread."""
+        if self._running:
+            self.status.fault_age = CLOCK_WENT_BACK
+            self._end(SegmentState.FAILED, ResultCode.STATE_LOST)
+            self._begin_stop()
+
     def initialize(self, q: FloatArray) -> None:
         """Hold at the measured ``q`` (the first joint state)."""
         self.tracker.reset(q)
