@@ -59,6 +59,25 @@ def test_without_workspace_rows_it_tracks_the_reference() -> None:
     )
 
 
+def test_without_workspace_rows_the_closed_form_is_clarabels_answer() -> None:
+    rng = np.random.default_rng(5)
+    k = 7
+    qp = CorrectionQP(k)
+    for _ in range(20):
+        J, twist, _, v_ref, lo, hi = problem(rng, k)
+        zero = np.zeros(6)
+        x = qp.solve(J, twist, zero, v_ref, lo, hi).copy()
+        assert qp.iterations == 0
+        np.testing.assert_array_equal(
+            x, np.clip(v_ref / (1.0 + qp.settings.regularization), lo, hi)
+        )
+        # the same problem through Clarabel (a weight too small to change the answer)
+        tiny = np.full(6, 1e-12)
+        np.testing.assert_allclose(qp.solve(J, twist, tiny, v_ref, lo, hi), x, atol=1e-5)
+        assert qp.iterations > 0
+    assert qp.separable == 20 and qp.solves == 40 and qp.failures == 0
+
+
 def test_an_unfinished_solve_falls_back_to_projected_gradient() -> None:
     rng = np.random.default_rng(4)
     qp = CorrectionQP(7, settings=QPSettings(max_iterations=1, fallback_iterations=5000))

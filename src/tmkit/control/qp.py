@@ -16,6 +16,11 @@ triangle (structural zeros kept), so its pattern never changes and every tick is
 data update. Working in velocities (rad/s) rather than per-tick increments keeps the
 numbers near 1, where the solver's tolerances are meant to work.
 
+When every workspace weight is zero (no end-effector task: most ticks of a plan), ``P``
+is ``(1+λ)I`` and the problem separates by joint: its exact minimizer is
+``clip(v_ref / (1+λ), lo, hi)``, computed directly instead of by Clarabel (and
+counted in ``separable``).
+
 Should Clarabel not solve (iteration or time limit: a guard against pathological data),
 projected gradient on the same problem gives the answer (from ``v_ref`` clipped into the
 box, a fixed number of steps of length 1/L, L a Gershgorin bound of P's largest
@@ -114,10 +119,12 @@ class CorrectionQP:
         self._solved = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
         self._damping = 1.0 + self.settings.regularization
         self._clock = time.perf_counter
-        #: Time of the last update + solve, s; solver iterations; solves that fell back.
+        #: Time of the last update + solve, s; solver iterations; solves (in closed
+        #: form; that fell back).
         self.last_time = 0.0
         self.iterations = 0
         self.solves = 0
+        self.separable = 0  # solves without workspace rows, in closed form
         self.failures = 0
         self.last_failure: object = None  # Clarabel's status of the last failed solve
 
@@ -135,6 +142,14 @@ class CorrectionQP:
         with ``lo ≤ hi``. Allocates no arrays of its own."""
         start = self._clock()
         np.copyto(self._weights_flat, weights)
+        if not self._weights_flat.any():
+            np.divide(v_ref, self._damping, out=self.x)
+            np.clip(self.x, lo, hi, out=self.x)
+            self.solves += 1
+            self.separable += 1
+            self.iterations = 0
+            self.last_time = self._clock() - start
+            return self.x
         np.multiply(J, self._weights, out=self._JW)
         np.matmul(self._JWt, J, out=self._H)
         np.add(self._H_diagonal, self._damping, out=self._H_diagonal)
