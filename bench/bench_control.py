@@ -50,7 +50,7 @@ import shutil
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -119,9 +119,15 @@ class Run:
     results: list
 
 
-def run(seconds: float, sim_time: bool) -> Run:
+def run(
+    seconds: float,
+    sim_time: bool,
+    control_params: Sequence[str] = (),
+    during: Callable[[], contextlib.AbstractContextManager[object]] | None = None,
+) -> Run:
     """One measured run of ``seconds``: the control node on the wall clock or on the
-    simulation's time (driven by its joint states)."""
+    simulation's time (driven by its joint states), with ``control_params`` added to
+    its parameters and ``during()`` entered for the measured time (a load)."""
     import rclpy
     from rclpy.context import Context
 
@@ -139,7 +145,7 @@ def run(seconds: float, sim_time: bool) -> Run:
         try:
             # A 100 ms fault threshold: a stall of another job on the shared machine must
             # not end a measurement (the 20 ms default is the integration test's).
-            params = ["statistics_period:=1.0", "state_timeout:=0.1"]
+            params = ["statistics_period:=1.0", "state_timeout:=0.1", *control_params]
             if sim_time:
                 params.append("use_sim_time:=true")
             start_rig(env, log_dir, cache, started=started, control_params=params)
@@ -150,13 +156,15 @@ def run(seconds: float, sim_time: bool) -> Run:
             probe.spin_for(2.0)  # past the simulation's first second
             go_neutral(probe, attempts=3)
             plan = motion_plan()
-            first_window, first_state, first_status = len(windows), len(states), len(status)
-            end = time.monotonic() + seconds
-            results = []
-            while time.monotonic() < end:
-                handle = probe.send(probe.execute, Execute.Goal(plan=plan))
-                results.append(probe.result(handle, timeout=seconds + 120.0).result)
-            probe.spin_for(1.5)
+            with during() if during is not None else contextlib.nullcontext():
+                first_window, first_state = len(windows), len(states)
+                first_status = len(status)
+                end = time.monotonic() + seconds
+                results = []
+                while time.monotonic() < end:
+                    handle = probe.send(probe.execute, Execute.Goal(plan=plan))
+                    results.append(probe.result(handle, timeout=seconds + 120.0).result)
+                probe.spin_for(1.5)
             return Run(
                 windows[first_window + 1 : len(windows) - 1],
                 states[first_state:],
@@ -183,6 +191,36 @@ def tracking(measured: Run) -> tuple[float, float, int]:
     rms = float(np.sqrt(np.mean(np.square(errors)))) if errors else float("nan")
     worst = max((r.max_tracking_error for r in measured.results), default=float("nan"))
     return rms, worst, len(errors)
+
+
+def qp_alone_figures(solves: int = 20_000) -> list[tuple[str, str, str]]:
+    """The QP with its workspace term on (Clarabel's ticks: approaches, grasps), alone in
+    this process: a 7-joint arm's Jacobian drifting slowly, random twists and references,
+    the box of a tick (rows: p50 and p99 of update + solve)."""
+    from tmkit.control.qp import CorrectionQP
+
+    rng = np.random.default_rng(0)
+    k = 7
+    qp = CorrectionQP(k)
+    J = rng.normal(size=(6, k)) * 0.5
+    weights = np.array([100.0, 100.0, 100.0, 10.0, 10.0, 10.0])
+    lo, hi = np.full(k, -0.5), np.full(k, 0.5)
+    times = np.zeros(solves)
+    for i in range(solves):
+        J += rng.normal(size=J.shape) * 1e-3
+        qp.solve(J, rng.normal(size=6) * 0.05, weights, rng.normal(size=k) * 0.3, lo, hi)
+        times[i] = qp.last_time
+        if i % 10 == 0:
+            time.sleep(0.0005)  # as in the loop: the caches go cold between ticks
+    t = times[100:] * 1e6
+    return [
+        ("QP with the workspace term (Clarabel), alone: p50", "-", f"{np.median(t):.1f} µs"),
+        (
+            "QP with the workspace term (Clarabel), alone: p99",
+            "≤ 60 µs",
+            f"{np.percentile(t, 99):.1f} µs ({qp.failures} fell back)",
+        ),
+    ]
 
 
 def figures(wall: Run, sim: Run, seconds: float) -> list[tuple[str, str, str]]:
@@ -212,8 +250,17 @@ def figures(wall: Run, sim: Run, seconds: float) -> list[tuple[str, str, str]]:
             f"{100.0 * overruns / cycles:.3f} % ({overruns} of {cycles})",
         ),
         ("tick execution p99", "-", spread([w.exec_p99 for w in windows], 1e6, "µs")),
-        ("QP update + solve p50", "-", spread([w.qp_p50 for w in windows], 1e6, "µs")),
-        ("QP update + solve p99", "≤ 60 µs", spread([w.qp_p99 for w in windows], 1e6, "µs")),
+        (
+            "QP update + solve p50, in the loop (no workspace term: closed form)",
+            "-",
+            spread([w.qp_p50 for w in windows], 1e6, "µs"),
+        ),
+        (
+            "QP update + solve p99, in the loop (no workspace term: closed form)",
+            "≤ 60 µs",
+            spread([w.qp_p99 for w in windows], 1e6, "µs"),
+        ),
+        *qp_alone_figures(),
         ("loop scheduling", "-", windows[-1].scheduling),
     ]
     for label, measured in (("wall clock", wall), ("sim time", sim)):

@@ -44,6 +44,11 @@ control:
     # ask; refused silently where not permitted), the interpreter's switch interval (s).
     busy_wait: 0.00005
     realtime_priority: 80
+    # The loop's process on this CPU only (-1: any), and the CPU wake-up latency (µs) held
+    # while it runs through /dev/cpu_dma_latency (-1: not asked; 0: idle CPUs poll, which
+    # on a virtual machine spares each wake-up the hypervisor). Wall-clock loop only.
+    loop_cpu: -1
+    cpu_latency: 0
     switch_interval: 0.0001
     state_rate: 50.0             # /control/state, Hz
     statistics_period: 1.0       # /control/statistics window, s

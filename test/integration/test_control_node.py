@@ -228,6 +228,7 @@ def test_stale_joint_states_pause_then_fail_and_hold(
     window = statistics[-1]
     assert 900.0 < window.rate < 1100.0 and window.cycles > 800
     assert window.scheduling.startswith(("SCHED_FIFO", "SCHED_OTHER"))
+    assert "any CPU" in window.scheduling and "CPU wake-up latency" in window.scheduling
     assert window.period_p50 == pytest.approx(0.001, rel=0.05) and window.qp_p50 > 0.0
     goal = trajectory_goal([(5.0, [1.0, -0.3, 0.5, 1.5])])
     from control_msgs.msg import JointTolerance

@@ -31,6 +31,7 @@ def test_defaults_pass() -> None:
         (dict(gripper_joints=("a",)), "gripper_joints has 1 entries for 2 end_effectors"),
         (dict(gripper_open=(0.1,)), "gripper_open has 1 entries"),
         (dict(end_effectors=()), "end_effectors is empty"),
+        (dict(loop_cpu=4096), "parameter loop_cpu is 4096, this machine has"),
     ],
 )
 def test_bad_values(changes, message) -> None:

@@ -68,3 +68,37 @@ def test_a_stamp_going_back_is_reported_before_its_tick_and_restarts_the_step() 
     assert [round(dt, 9) for _, dt in ticks] == [STEP, 0.001, STEP, 0.001]
     assert calls[:5] == ["tick", "tick", "went back", "tick", "tick"]
     assert calls.count("went back") == 1
+
+
+def test_pinning_to_a_cpu_reports_what_it_got() -> None:
+    import os
+
+    from tmkit_control.realtime import pin_to_cpu
+
+    assert pin_to_cpu(-1) == "any CPU"
+    before = os.sched_getaffinity(0)
+    try:
+        cpu = min(before)
+        assert pin_to_cpu(cpu) == f"CPU {cpu}" and os.sched_getaffinity(0) == {cpu}
+        assert pin_to_cpu(10_000).startswith("any CPU (CPU 10000 refused")
+    finally:
+        os.sched_setaffinity(0, before)
+
+
+def test_the_cpu_latency_is_held_while_the_descriptor_is_open() -> None:
+    import os
+    import struct
+
+    from tmkit_control.realtime import hold_cpu_latency
+
+    assert hold_cpu_latency(-1) == (None, "CPU wake-up latency not requested")
+    fd, what = hold_cpu_latency(0)
+    if fd is None:  # not permitted here (not root, or no such device): said so
+        assert what.startswith("CPU wake-up latency not held (")
+        return
+    try:
+        assert what == "CPU wake-up latency ≤ 0 µs"
+        with open("/dev/cpu_dma_latency", "rb") as current:
+            assert struct.unpack("i", current.read(4))[0] == 0
+    finally:
+        os.close(fd)

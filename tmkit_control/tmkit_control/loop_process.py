@@ -38,7 +38,13 @@ from tmkit.control.statistics import LoopRing
 from tmkit.control.tracker import TrackerSettings
 from tmkit.scene.frame import Frame
 from tmkit.scene.graph import SceneGraph
-from tmkit_control.realtime import run_on_arrivals, run_wall_clock, try_realtime_priority
+from tmkit_control.realtime import (
+    hold_cpu_latency,
+    pin_to_cpu,
+    run_on_arrivals,
+    run_wall_clock,
+    try_realtime_priority,
+)
 from tmkit_control.shared import Layout, Seqlock, SharedArrays
 
 #: On sim time, wall-clock seconds without a joint state, in lost timeouts, after which
@@ -115,6 +121,8 @@ class LoopConfig:
     busy_wait: float
     priority: int
     ring: int
+    cpu: int = -1
+    cpu_latency: int = 0
 
     @classmethod
     def of(cls, graph: SceneGraph, **settings: Any) -> LoopConfig:
@@ -267,17 +275,25 @@ class _Loop:
                 went_back=self.clock_went_back,
             )
         else:
-            self.outbox.send(("scheduling", try_realtime_priority(config.priority)))
+            latency_fd, latency = hold_cpu_latency(config.cpu_latency)
+            scheduling = ", ".join(
+                (try_realtime_priority(config.priority), pin_to_cpu(config.cpu), latency)
+            )
+            self.outbox.send(("scheduling", scheduling))
             gc.collect()
             gc.freeze()
-            run_wall_clock(
-                config.period,
-                self.tick,
-                self.ring,
-                self.flags,
-                busy_wait=config.busy_wait,
-                between=self.between,
-            )
+            try:
+                run_wall_clock(
+                    config.period,
+                    self.tick,
+                    self.ring,
+                    self.flags,
+                    busy_wait=config.busy_wait,
+                    between=self.between,
+                )
+            finally:
+                if latency_fd is not None:
+                    os.close(latency_fd)
 
 
 def main(

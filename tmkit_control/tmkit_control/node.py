@@ -16,8 +16,8 @@ variable of the scene), ``end_effectors``, ``gripper_joints``, ``gripper_open``,
 ``acceleration_time``, ``velocity_scale``, ``state_timeout`` (a pause),
 ``lost_timeout`` (a failure), ``pause_time``, the default tolerances, the workspace
 term's gain and weights,
-the grasp checks, ``busy_wait``, ``realtime_priority``, ``state_rate``,
-``statistics_period``, ``object_poses_topic``.
+the grasp checks, ``busy_wait``, ``realtime_priority``, ``loop_cpu``, ``cpu_latency``,
+``state_rate``, ``statistics_period``, ``object_poses_topic``.
 
 Topics: subscribes /joint_states and the object poses; publishes /joint_commands
 (sensor_msgs/JointState: position, velocity as feedforward) every tick from a
@@ -144,6 +144,8 @@ class ControlNode(Node):
                 busy_wait=p.busy_wait,
                 priority=p.realtime_priority,
                 ring=ring,
+                cpu=p.loop_cpu,
+                cpu_latency=p.cpu_latency,
             )
         )
         # Which joints move each end effector (for choosing the QP of a trajectory).

@@ -7,6 +7,7 @@ the parameter and what was expected (the node then exits with status 2).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -46,6 +47,8 @@ class ControlParameters:
     drop_tolerance: float = 0.05
     busy_wait: float = 5e-5
     realtime_priority: int = 80
+    loop_cpu: int = -1
+    cpu_latency: int = 0
     switch_interval: float = 1e-4
     state_rate: float = 50.0
     statistics_period: float = 1.0
@@ -139,4 +142,12 @@ def check(values: dict[str, Any]) -> ControlParameters:
                 expected="none (the finger joint's limits) or one per end effector",
             )
     values["realtime_priority"] = int(values["realtime_priority"])
+    values["loop_cpu"] = int(values["loop_cpu"])
+    values["cpu_latency"] = int(values["cpu_latency"])
+    cpus = os.cpu_count() or 1
+    if values["loop_cpu"] >= cpus:
+        raise ControlError(
+            f"parameter loop_cpu is {values['loop_cpu']}, this machine has {cpus} CPUs",
+            expected=f"-1 (any CPU) or 0 to {cpus - 1}",
+        )
     return ControlParameters(**values)

@@ -15,6 +15,7 @@ cycle's period and execution time.
 from __future__ import annotations
 
 import os
+import struct
 import time
 from collections.abc import Callable
 
@@ -37,6 +38,39 @@ def try_realtime_priority(priority: int) -> str:
     except (PermissionError, OSError) as error:
         return f"SCHED_OTHER (SCHED_FIFO {priority} refused: {error.strerror or error})"
     return f"SCHED_FIFO {priority}"
+
+
+def pin_to_cpu(cpu: int) -> str:
+    """Run the calling process on CPU ``cpu`` only (``cpu < 0``: wherever the system puts
+    it); what it got."""
+    if cpu < 0 or not hasattr(os, "sched_setaffinity"):
+        return "any CPU"
+    try:
+        os.sched_setaffinity(0, {cpu})
+    except (OSError, ValueError) as error:
+        return f"any CPU (CPU {cpu} refused: {getattr(error, 'strerror', None) or error})"
+    return f"CPU {cpu}"
+
+
+def hold_cpu_latency(microseconds: int) -> tuple[int | None, str]:
+    """Ask the kernel's power management (PM QoS, ``/dev/cpu_dma_latency``) to keep every
+    CPU's wake-up latency at most ``microseconds`` µs while the returned descriptor is
+    open, as cyclictest does (``microseconds < 0``: do not ask). With 0 an idle CPU polls
+    instead of halting, which on a virtual machine spares the loop the hypervisor's
+    wake-up (measured here: an empty 1 kHz loop overran 1.7 % of its periods with the
+    other core busy, 0.2 % with the latency held). The descriptor, or None; what it got."""
+    if microseconds < 0:
+        return None, "CPU wake-up latency not requested"
+    try:
+        fd = os.open("/dev/cpu_dma_latency", os.O_WRONLY)
+    except OSError as error:
+        return None, f"CPU wake-up latency not held ({error.strerror or error})"
+    try:
+        os.write(fd, struct.pack("i", microseconds))
+    except OSError as error:
+        os.close(fd)
+        return None, f"CPU wake-up latency not held ({error.strerror or error})"
+    return fd, f"CPU wake-up latency ≤ {microseconds} µs"
 
 
 def run_wall_clock(
