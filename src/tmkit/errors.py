@@ -63,11 +63,14 @@ def location_in_text(file: str | Path, text: str, offset: int, length: int = 1) 
     line_end = text.find("\n", offset)
     if line_end < 0:
         line_end = len(text)
+    line_text = text[line_start:line_end].rstrip("\r")
     return SourceLocation(
         file=str(file),
         line=line,
-        column=offset - line_start + 1,
-        line_text=text[line_start:line_end].rstrip("\r"),
+        # A line's "\r" (of "\r\n", or a stray one) is not part of its text: an offset
+        # on it is the column just after the text.
+        column=min(offset - line_start + 1, len(line_text) + 1),
+        line_text=line_text,
         length=length,
     )
 

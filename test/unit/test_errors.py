@@ -17,6 +17,17 @@ def test_location_of_offset_counts_lines_and_columns() -> None:
     assert str(loc) == "s.robray:2:10"
 
 
+def test_an_offset_on_a_carriage_return_is_the_column_after_the_line() -> None:
+    for text, offset, where in (
+        ("\r", 1, (1, 1)),  # a file of one stray "\r", its end
+        ("ab\r\ncd", 2, (1, 3)),  # the "\r" of "\r\n"
+        ("ab\r\ncd", 5, (2, 2)),
+    ):
+        loc = location_in_text("f.pddl", text, offset)
+        assert (loc.line, loc.column) == where
+        assert 1 <= loc.column <= len(loc.line_text) + 1
+
+
 def test_message_shows_line_caret_and_expected() -> None:
     text = "frame a {\n  parent tabel;\n}\n"
     loc = location_in_text("s.robray", text, text.index("tabel"), length=5)
