@@ -4,9 +4,10 @@
     source scripts/env.sh && python bench/bench_control.py --quick   # 5 s runs, 2 seeds
 
 Starts the scene node, the simulation (paced to the wall clock) and the control node
-(its 1 kHz loop on the wall clock) as processes, brings the arms to the neutral pose,
-then executes plans that move both arms through waypoints around it (untimed, so the
-controller times them) for ``--seconds`` (default 10; the issue's figure is over 60).
+(its 1 kHz loop on the wall clock, its process on the last CPU: ``loop_cpu``) as
+processes, brings the arms to the neutral pose, then executes plans that move both
+arms through waypoints around it (untimed, so the controller times them) for
+``--seconds`` (default 10; the issue's figure is over 60).
 Joint states may be 100 ms late before the controller holds (not 20 ms: a stall of
 another job on the shared machine must not end the measurement).
 Prints ``figure | goal | measured`` rows:
@@ -467,7 +468,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.quick:
         args.seconds, args.seeds = 5.0, 2
-    rows = figures(run(args.seconds, False), run(args.seconds, True), args.seconds)
+    # The wall-clock loop as a real-time deployment runs it: its process on a CPU of its
+    # own (the default graph leaves it anywhere: bench_control_load.py measures both).
+    pinned = [f"loop_cpu:={(os.cpu_count() or 1) - 1}"]
+    rows = figures(run(args.seconds, False, pinned), run(args.seconds, True), args.seconds)
     print_table(rows)
     print()
     cache = Path(tempfile.gettempdir()) / "tmkit-bench-control-cache"
