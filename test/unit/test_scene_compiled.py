@@ -211,6 +211,19 @@ def test_bad_tables_behind_good_checksums_fail_at_load(compiled: Path, tmp_path:
     bad.write_bytes(reseal(data))
     with pytest.raises(SceneError, match=r"frame .base. of .*bad.tmks is also in"):
         load_compiled(bad)
+    # two frames each other's parent (by name): the general checks find the cycle and
+    # the error names the file
+    data = bytearray(content)
+    parent_name = fmt.FRAME.fields["ints"][1] + 4 * fmt.F_PARENT
+    names = [data[at + name_column : at + name_column + 4] for at in (frames_at, second)]
+    data[frames_at + parent_name : frames_at + parent_name + 4] = names[1]
+    data[second + parent_name : second + parent_name + 4] = names[0]
+    data[frames_at + parent_column : frames_at + parent_column + 4] = np.array(1, "<i4").tobytes()
+    data[second + parent_column : second + parent_column + 4] = np.array(0, "<i4").tobytes()
+    bad.write_bytes(reseal(data))
+    with pytest.raises(SceneError, match=r"compiled scene .*bad.tmks: .*cycle") as raised:
+        load_compiled(bad)
+    assert str(bad) in str(raised.value)
 
 
 def test_a_file_of_the_previous_format_asks_to_be_recompiled(

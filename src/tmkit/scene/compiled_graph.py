@@ -21,6 +21,7 @@ import numpy as np
 
 from tmkit.scene import compiled_format as fmt
 from tmkit.scene.compiled_reader import Tables
+from tmkit.scene.errors import SceneError
 from tmkit.scene.fragment import combine
 from tmkit.scene.graph import SceneGraph
 from tmkit.scene.graph_index import index_tree
@@ -30,7 +31,16 @@ def graph_of(tables: Tables, source: str) -> SceneGraph:
     """The checked scene graph of ``tables`` (read from file ``source``)."""
     allowed = _tree_pairs(tables)
     if allowed is None:
-        return combine([tables.fragment(source)])
+        try:
+            return combine([tables.fragment(source)])
+        except SceneError as error:
+            if error.location is not None or source in error.message:
+                raise
+            # A sealed file whose frames do not form a scene (a cycle, an unknown
+            # parent): say which file.
+            raise SceneError(
+                f"compiled scene {source}: {error.message}", expected=error.expected
+            ) from error
     index = index_tree(tables.frames, tables.names, tables.parents, allowed)
     return SceneGraph(
         tables.root,
