@@ -225,6 +225,30 @@ def test_parameter_file_errors_name_the_parameter_file(tmp_path: Path) -> None:
     (tmp_path / "dir.yaml").mkdir()
     error = error_of(graph_with(tmp_path, "    param_files: [dir.yaml]\n"))
     assert "is not a file" in error.message
+    error = error_of(graph_with(tmp_path, f"    param_files: [{'p' * 300}.yaml]\n"))
+    assert "parameter file cannot be opened: File name too long" in error.message
+    assert error.location is not None and error.location.line == 5
+
+
+def test_lines_are_counted_as_editors_count_them(tmp_path: Path) -> None:
+    """YAML also breaks lines at "\r", NEL and U+2028; the errors count "\n" only, as
+    every other format's errors and the editors do."""
+    for odd in ("\r", "\u2028", "\x85"):
+        text = f"# one{odd}# two\nnodes: []\nbogus: 1\n"
+        path = tmp_path / "graph.yaml"
+        path.write_bytes(text.encode())
+        error = error_of(path)
+        assert "bogus" in error.message
+        assert error.location is not None
+        assert (error.location.line, error.location.column) == (3, 1)
+
+
+def test_a_file_too_long_for_a_config_is_refused(tmp_path: Path) -> None:
+    from tmkit.launch.yaml_nodes import MAX_YAML_CHARS
+
+    error = error_of(write(tmp_path, "nodes: []\n# " + "x" * MAX_YAML_CHARS + "\n"))
+    assert f"longer than {MAX_YAML_CHARS} characters" in error.message
+    assert error.location is not None and error.location.line == 2
 
 
 def test_unreadable_files_get_one_clear_message(tmp_path: Path) -> None:

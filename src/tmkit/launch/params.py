@@ -98,9 +98,15 @@ def check_param_file(doc: YamlDocument, entry: yaml.Node, path: Path) -> None:
     """Fail naming ``entry`` (in the graph file) unless ``path`` is a readable YAML file
     whose top level is a mapping (a ROS parameter file); errors inside the parameter file
     name that file's own line and column."""
-    if not path.exists():
+    try:
+        exists, is_file = path.exists(), path.is_file()
+    except OSError as error:  # a name too long, a permission denied on the way
+        raise doc.error(
+            entry, f"parameter file cannot be opened: {error.strerror or error}: {path}"
+        ) from None
+    if not exists:
         raise doc.error(entry, f"parameter file not found: {path}")
-    if not path.is_file():
+    if not is_file:
         raise doc.error(entry, f"parameter file is not a file: {path}")
     params = read_yaml(path)
     if params.root is None:

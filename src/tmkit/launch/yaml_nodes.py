@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -43,27 +43,29 @@ class YamlDocument:
     path: Path
     text: str
     root: yaml.Node | None
-    lines: tuple[str, ...] = field(repr=False, default=())
 
     def location(self, node: yaml.Node) -> SourceLocation:
-        """Where ``node`` starts; the caret covers it when it fits on its line."""
+        """Where ``node`` starts; the caret covers it when it fits on its line. Lines
+        are counted from the mark's character index: YAML also breaks lines at "\r",
+        NEL and the Unicode line and paragraph separators, where editors (and the
+        other formats' errors) count "\n" only."""
         start, end = node.start_mark, node.end_mark
-        line_text = self.lines[start.line] if start.line < len(self.lines) else None
         length = end.index - start.index if end.line == start.line else 1
-        return SourceLocation(
-            file=str(self.path),
-            line=start.line + 1,
-            column=start.column + 1,
-            line_text=line_text,
-            length=max(1, length),
-        )
+        return location_in_text(self.path, self.text, start.index, max(1, length))
 
     def error(self, node: yaml.Node, message: str, expected: str | None = None) -> LaunchError:
         return LaunchError(message, location=self.location(node), expected=expected)
 
 
+#: The largest YAML file read (characters): graph files, demo specs, the planner's domain
+#: registry and parameter files are written by hand, a few KB each, and PyYAML's
+#: scanner needs about 2 µs a character (a larger file is a mistake, not a config).
+MAX_YAML_CHARS = 256 * 1024
+
+
 def read_yaml(path: Path) -> YamlDocument:
-    """Read and compose the YAML file at ``path`` (one document)."""
+    """Read and compose the YAML file at ``path`` (one document, at most
+    :data:`MAX_YAML_CHARS` characters)."""
     try:
         data = path.read_bytes()
     except FileNotFoundError:
@@ -82,6 +84,12 @@ def read_yaml(path: Path) -> YamlDocument:
             location=location_in_text(path, shown, len(good)),
             expected="a UTF-8 text file",
         ) from None
+    if len(text) > MAX_YAML_CHARS:
+        raise LaunchError(
+            f"the file is longer than {MAX_YAML_CHARS} characters ({len(text)})",
+            location=location_in_text(path, text, MAX_YAML_CHARS),
+            expected=f"a YAML file of at most {MAX_YAML_CHARS} characters",
+        )
     return parse_yaml(path, text)
 
 
@@ -131,7 +139,7 @@ def parse_yaml(path: Path, text: str) -> YamlDocument:
         raise LaunchError(f"{path}: malformed YAML: {error}") from None
     except RecursionError:
         raise LaunchError(f"{path}: YAML nested too deeply") from None
-    return YamlDocument(path=path, text=text, root=root, lines=tuple(text.splitlines()))
+    return YamlDocument(path=path, text=text, root=root)
 
 
 def _kind(node: yaml.Node) -> str:
