@@ -392,3 +392,18 @@ def test_a_line_index_places_locations_as_scanning_did(
 
     expected = _location_by_scanning("f", text, line, needle, column, after)
     assert LineIndex(text).location("f", line, needle, column, after) == expected
+
+
+def test_a_column_on_a_carriage_return_is_the_one_after_the_line() -> None:
+    """An XML parser's column may fall on a line's "\\r" (a file of one stray "\\r"; a
+    CRLF line): the location names the column just after the text, inside the line."""
+    from tmkit.scene.errors import location_on_line
+
+    for text, line, column, where in (
+        ("\r", 1, 2, (1, 1)),
+        ("<a>\r\n<b>\r\n", 2, 4, (2, 4)),
+        ("<a>\r\n<b>\r\n", 2, 5, (2, 4)),
+    ):
+        loc = location_on_line("f.urdf", text, line, column=column)
+        assert (loc.line, loc.column) == where
+        assert 1 <= loc.column <= len(loc.line_text or "") + 1

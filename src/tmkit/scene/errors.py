@@ -64,4 +64,5 @@ class LineIndex:
         length = max(1, len(needle))
         if start > len(line_text):  # past the end of the line: let the text decide
             return location_in_text(file, self.text, offset + start, length)
-        return SourceLocation(file, index + 1, start + 1, line_text.rstrip("\r"), length)
+        visible = line_text.rstrip("\r")  # a column on the "\r" is the one after the text
+        return SourceLocation(file, index + 1, min(start, len(visible)) + 1, visible, length)
