@@ -9,7 +9,12 @@ The property every parser must hold, whatever the input:
   (compiled scenes, MCAP) a message naming the file;
 * no input takes more than :data:`TIME_LIMIT` seconds of CPU time (the machine is
   shared: wall-clock time measures the other processes too); a run still going after
-  :data:`HANG_LIMIT` seconds of wall-clock time is cut off as a hang.
+  :data:`HANG_LIMIT` seconds of wall-clock time is cut off as a hang. While the parser
+  runs, the objects the fuzzing process already holds (hypothesis's state, earlier
+  cases) are frozen out of the garbage collector (``gc.freeze``): a parser that
+  allocates 10^5 nodes triggers collections, and their passes over the harness's heap
+  (measured: a 420 KB PDDL file at 0.3-0.45 s alone, over 1 s inside a long run) are
+  not the parser's time.
 
 A :class:`Workspace` is a private copy of ``config/`` (so relative references of the
 real files resolve) into which each case's files are written and removed again. Both
@@ -18,6 +23,7 @@ the pytest modules and ``bench/bench_fuzz.py`` use :func:`check`.
 
 from __future__ import annotations
 
+import gc
 import shutil
 import signal
 import tempfile
@@ -161,14 +167,17 @@ def check(target: Target, workspace: Workspace, case: FuzzCase) -> Outcome:
     """Run ``target`` on ``case`` and judge it (see the module docstring)."""
     with workspace.written(case) as entry:
         error: BaseException | None = None
+        gc.freeze()
         started, cpu_started = time.perf_counter(), time.process_time()
         try:
             with _alarm(HANG_LIMIT):
                 target.run(entry)
         except Exception as raised:  # judged below: the point of the check
             error = raised
-        seconds = time.process_time() - cpu_started
-        wall = time.perf_counter() - started
+        finally:
+            seconds = time.process_time() - cpu_started
+            wall = time.perf_counter() - started
+            gc.unfreeze()
         problem: str | None = None
         if isinstance(error, Hang):
             problem = f"hang: {error}"
