@@ -14,7 +14,10 @@ The property every parser must hold, whatever the input:
   cases) are frozen out of the garbage collector (``gc.freeze``): a parser that
   allocates 10^5 nodes triggers collections, and their passes over the harness's heap
   (measured: a 420 KB PDDL file at 0.3-0.45 s alone, over 1 s inside a long run) are
-  not the parser's time.
+  not the parser's time. Unfrozen again, those objects do not count towards the
+  collector's next full pass, so every :data:`COLLECT_EVERY` inputs the harness runs
+  one itself, outside the measurement (without it a long run's cyclic garbage, such
+  as the tracebacks of rejected inputs, grew past 20 GB).
 
 A :class:`Workspace` is a private copy of ``config/`` (so relative references of the
 real files resolve) into which each case's files are written and removed again. Both
@@ -46,6 +49,7 @@ CONFIG = ROOT / "config"
 CORPUS = Path(__file__).resolve().parent / "corpus"
 TIME_LIMIT = 1.0  # s of CPU time per input
 HANG_LIMIT = 30.0  # s of wall-clock time: a run still going is stopped, counted as a hang
+COLLECT_EVERY = 200  # inputs between the harness's own full garbage collections
 
 
 class Hang(Exception):
@@ -88,6 +92,7 @@ class Workspace:
         shutil.copytree(CONFIG, self.root / "config")
         shutil.copytree(CORPUS, self.root / "corpus")
         self.scratch: dict[str, object] = {}  # per-target setup (compiled bytes, ...)
+        self.checks = 0  # inputs checked in this workspace
 
     def path(self, relative: str) -> Path:
         return self.root / relative
@@ -178,6 +183,9 @@ def check(target: Target, workspace: Workspace, case: FuzzCase) -> Outcome:
             seconds = time.process_time() - cpu_started
             wall = time.perf_counter() - started
             gc.unfreeze()
+            workspace.checks += 1
+            if workspace.checks % COLLECT_EVERY == 0:
+                gc.collect()
         problem: str | None = None
         if isinstance(error, Hang):
             problem = f"hang: {error}"
