@@ -8,10 +8,10 @@ with task-motion planning (``tmkit plan``, blocks N = 6 on Baxter, one seed afte
 another) pinned to CPU 0 for the whole measured time: with the loop's process on CPU 1
 and the CPU wake-up latency held at 0 µs (the default ``cpu_latency``), and once more
 without holding it (``cpu_latency: -1``), to show what the setting buys. Beside them,
-the machine's floor: an empty loop of the same kind (sleep to an absolute deadline,
-busy-wait the last 50 µs, SCHED_FIFO, CPU 1) that does nothing in its cycles, with and
-without the same load. Prints ``figure | goal | measured`` rows; overruns are periods
-above 1.1 ms. The machine is shared (two cores, a virtual machine whose host takes time
+the machine's floor: the controller's own wall-clock loop (sleep to an absolute
+deadline, busy-wait the last 50 µs, SCHED_FIFO, CPU 1) with a tick that does nothing,
+with and without the same load. Prints ``figure | goal | measured`` rows; overruns are
+periods above 1.1 ms. The machine is shared (two cores, a virtual machine whose host takes time
 now and then): the floor says what no loop on it can beat.
 """
 
@@ -36,39 +36,37 @@ from bench_control import print_table, run  # noqa: E402 (after the sys.path lin
 LOAD_CPU, LOOP_CPU = 0, 1
 BLOCKS = ROOT / "config" / "domains" / "blocks"
 
-#: The empty loop of the floor (run in its own process, printed as "p99 overruns max").
+#: The empty loop of the floor: the controller's own wall-clock loop
+#: (tmkit_control.realtime) with a tick that does nothing, in its own process; prints
+#: "p99 overruns max".
 EMPTY_LOOP = """
-import gc, os, struct, sys, time
+import gc, sys, time
+import numpy as np
+from tmkit.control.statistics import LoopRing
+from tmkit_control.realtime import (
+    hold_cpu_latency, pin_to_cpu, run_wall_clock, try_realtime_priority,
+)
 seconds, cpu, latency = float(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
-os.sched_setaffinity(0, {cpu})
-try:
-    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(80))
-except OSError:
-    pass
-if latency >= 0:
-    fd = os.open("/dev/cpu_dma_latency", os.O_WRONLY)
-    os.write(fd, struct.pack("i", latency))
-gc.collect(); gc.freeze(); gc.disable()
-period, n = 0.001, int(seconds / 0.001)
-periods = [0.0] * n
-clock, sleep = time.monotonic, time.sleep
-deadline = clock() + period
-previous = clock()
-for i in range(n):
-    pause = deadline - clock() - 5e-5
-    if pause > 0.0:
-        sleep(pause)
-    while clock() < deadline:
-        pass
-    now = clock()
-    periods[i] = now - previous
-    previous = now
-    deadline += period
-    if now > deadline:
-        deadline += period * ((now - deadline) // period + 1)
-periods = sorted(periods[1:])
-over = sum(p > 0.0011 for p in periods)
-print(periods[int(0.99 * len(periods))], over / len(periods), periods[-1])
+try_realtime_priority(80)
+pin_to_cpu(cpu)
+held = hold_cpu_latency(latency)
+capacity = int(seconds / 0.001) + 1000
+ring = LoopRing(np.zeros(capacity), np.zeros(capacity), np.zeros(capacity), np.zeros(1, np.int64))
+stop = np.zeros(1)
+end = time.monotonic() + seconds
+
+
+def tick(now, dt, lead):
+    if now >= end:
+        stop[0] = 1.0
+    return 0.0
+
+
+gc.collect()
+gc.freeze()
+run_wall_clock(0.001, tick, ring, stop, busy_wait=5e-5, between=lambda: None)
+periods = np.sort(ring.period[1 : int(ring.counter[0])])
+print(np.percentile(periods, 99), float(np.mean(periods > 0.0011)), periods[-1])
 """
 
 

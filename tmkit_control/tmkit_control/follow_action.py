@@ -18,7 +18,7 @@ from control_msgs.action import FollowJointTrajectory
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 
 from tmkit.control.codes import ResultCode
-from tmkit.control.controller import CLOCK_WENT_BACK, SegmentState
+from tmkit.control.controller import CLOCK_WENT_BACK, CLOCK_WENT_BACK_REASON, SegmentState
 from tmkit.control.errors import GoalRejectedError
 from tmkit.control.motion import Interpolation, Motion, build_motion
 from tmkit.control.segment import Segment
@@ -171,7 +171,7 @@ class FollowServer:
 
     def _failure(self, status: Any) -> str:
         if status.code is ResultCode.STATE_LOST and status.fault_age == CLOCK_WENT_BACK:
-            return "the simulation's clock went back (it was restarted or reset): holding position"
+            return f"{CLOCK_WENT_BACK_REASON}: holding position"
         if status.code is ResultCode.STATE_LOST:
             return (
                 f"joint states stopped arriving (none for {status.fault_age * 1000:.1f} ms, "

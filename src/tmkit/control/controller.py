@@ -79,6 +79,8 @@ class ControllerSettings:
 #: :attr:`LoopStatus.fault_age` of a segment that failed because the loop's clock went
 #: back (on simulated time: the simulation was restarted or reset).
 CLOCK_WENT_BACK = -1.0
+#: Why such a segment failed, as the results say it.
+CLOCK_WENT_BACK_REASON = "the simulation's clock went back (it was restarted or reset)"
 
 
 class LoopStatus:

@@ -33,7 +33,12 @@ import numpy as np
 import numpy.typing as npt
 
 from tmkit.control.codes import ResultCode
-from tmkit.control.controller import CLOCK_WENT_BACK, LoopStatus, SegmentState
+from tmkit.control.controller import (
+    CLOCK_WENT_BACK,
+    CLOCK_WENT_BACK_REASON,
+    LoopStatus,
+    SegmentState,
+)
 from tmkit.control.directives import (
     CallReparent,
     Directive,
@@ -368,10 +373,7 @@ class PlanExecution:
 
 def _stale(status: LoopStatus) -> str:
     if status.fault_age == CLOCK_WENT_BACK:
-        return (
-            "the simulation's clock went back (it was restarted or reset): "
-            "the controller stopped the motion and holds position"
-        )
+        return f"{CLOCK_WENT_BACK_REASON}: the controller stopped the motion and holds position"
     return (
         f"joint states stopped arriving (none for {status.fault_age * 1000:.1f} ms): "
         "the controller stopped the motion and holds position"
