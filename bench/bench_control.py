@@ -195,9 +195,11 @@ def tracking(measured: Run) -> tuple[float, float, int]:
 
 
 def qp_alone_figures(solves: int = 20_000) -> list[tuple[str, str, str]]:
-    """The QP with its workspace term on (Clarabel's ticks: approaches, grasps), alone in
-    this process: a 7-joint arm's Jacobian drifting slowly, random twists and references,
-    the box of a tick (rows: p50 and p99 of update + solve)."""
+    """The QP with its workspace term on (approaches, grasps), alone in this process: a
+    7-joint arm's Jacobian drifting slowly, random twists and references, the box of a
+    tick (rows: p50 and p99 of update + solve, over every solve and over the solves
+    where a bound is active, which Clarabel answers; the others are the Cholesky
+    solve's)."""
     from tmkit.control.qp import CorrectionQP
 
     rng = np.random.default_rng(0)
@@ -207,19 +209,37 @@ def qp_alone_figures(solves: int = 20_000) -> list[tuple[str, str, str]]:
     weights = np.array([100.0, 100.0, 100.0, 10.0, 10.0, 10.0])
     lo, hi = np.full(k, -0.5), np.full(k, 0.5)
     times = np.zeros(solves)
+    by_clarabel = np.zeros(solves, dtype=bool)
     for i in range(solves):
         J += rng.normal(size=J.shape) * 1e-3
+        before = qp.interior
         qp.solve(J, rng.normal(size=6) * 0.05, weights, rng.normal(size=k) * 0.3, lo, hi)
         times[i] = qp.last_time
+        by_clarabel[i] = qp.interior == before
         if i % 10 == 0:
             time.sleep(0.0005)  # as in the loop: the caches go cold between ticks
     t = times[100:] * 1e6
+    active = t[by_clarabel[100:]]
+    free = t[~by_clarabel[100:]]
+    share = 100.0 * len(active) / len(t)
     return [
-        ("QP with the workspace term (Clarabel), alone: p50", "-", f"{np.median(t):.1f} µs"),
+        ("QP with the workspace term, alone: p50", "-", f"{np.median(t):.1f} µs"),
         (
-            "QP with the workspace term (Clarabel), alone: p99",
+            "QP with the workspace term, alone: p99",
             "≤ 60 µs",
             f"{np.percentile(t, 99):.1f} µs ({qp.failures} fell back)",
+        ),
+        (
+            "  no bound active (Cholesky, exact): p50 / p99",
+            "-",
+            f"{np.median(free):.1f} / {np.percentile(free, 99):.1f} µs" if len(free) else "none",
+        ),
+        (
+            f"  a bound active (Clarabel, {share:.0f} % of solves): p50 / p99",
+            "≤ 60 µs",
+            f"{np.median(active):.1f} / {np.percentile(active, 99):.1f} µs"
+            if len(active)
+            else "none",
         ),
     ]
 

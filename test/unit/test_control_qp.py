@@ -1,6 +1,7 @@
 """The correction QP: Clarabel's answer is the optimum of the box-constrained
 objective (checked against projected gradient), stays in the box, follows the
-reference when the workspace rows are off, falls back to the clipped reference when
+reference when the workspace rows are off, takes the unconstrained minimizer when it
+lies in the box (and only then), falls back to the clipped reference when
 the solver cannot finish, and allocates no arrays per solve."""
 
 from __future__ import annotations
@@ -76,6 +77,41 @@ def test_without_workspace_rows_the_closed_form_is_clarabels_answer() -> None:
         np.testing.assert_allclose(qp.solve(J, twist, tiny, v_ref, lo, hi), x, atol=1e-5)
         assert qp.iterations > 0
     assert qp.separable == 20 and qp.solves == 40 and qp.failures == 0
+
+
+def test_an_unconstrained_minimizer_inside_the_box_is_the_answer() -> None:
+    rng = np.random.default_rng(11)
+    k = 7
+    qp = CorrectionQP(k)
+    for _ in range(20):
+        J, twist, weights, v_ref, _, _ = problem(rng, k)
+        wide = np.full(k, 1e3)
+        x = qp.solve(J, twist, weights, v_ref, -wide, wide).copy()
+        assert qp.iterations == 0
+        P = J.T @ (weights[:, None] * J) + (1.0 + qp.settings.regularization) * np.eye(k)
+        q = -(J.T @ (weights * twist) + v_ref)
+        np.testing.assert_allclose(P @ x + q, 0.0, atol=1e-9)  # stationary, no bound active
+    assert qp.interior == 20 and qp.solves == 20
+
+
+def test_a_bound_the_free_minimizer_breaks_goes_to_clarabel() -> None:
+    rng = np.random.default_rng(12)
+    k = 7
+    qp = CorrectionQP(k)
+    paths = set()
+    for _ in range(40):
+        data = problem(rng, k)
+        before = qp.interior
+        x = qp.solve(*data).copy()
+        lo, hi = data[4], data[5]
+        expected, P, q = reference_solution(*data, qp.settings.regularization)
+        free = np.linalg.solve(P, -q)
+        inside = bool(np.all(free >= lo) and np.all(free <= hi))
+        assert (qp.interior > before) == inside
+        paths.add(inside)
+        np.testing.assert_allclose(x, expected, atol=1e-4)
+    assert paths == {True, False}, "both paths are exercised"
+    assert qp.failures == 0
 
 
 def test_an_unfinished_solve_falls_back_to_projected_gradient() -> None:

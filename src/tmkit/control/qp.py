@@ -21,6 +21,12 @@ is ``(1+λ)I`` and the problem separates by joint: its exact minimizer is
 ``clip(v_ref / (1+λ), lo, hi)``, computed directly instead of by Clarabel (and
 counted in ``separable``).
 
+Otherwise the unconstrained minimizer ``−P⁻¹q`` comes first, by a Cholesky solve
+(LAPACK ``dposv``, in place: ``P`` is positive definite since ``λ ≥ 0``). When it lies
+in the box, no bound is active and it is the QP's exact minimizer (the KKT conditions
+hold with zero multipliers), so it is the answer (counted in ``interior``). Only a tick
+whose unconstrained step would leave the box goes to Clarabel.
+
 Should Clarabel not solve (iteration or time limit: a guard against pathological data),
 projected gradient on the same problem gives the answer (from ``v_ref`` clipped into the
 box, a fixed number of steps of length 1/L, L a Gershgorin bound of P's largest
@@ -69,6 +75,7 @@ class CorrectionQP:
     def __init__(self, k: int, rows: int = 6, settings: QPSettings | None = None) -> None:
         import clarabel
         from scipy import sparse
+        from scipy.linalg import lapack
 
         if k < 1 or rows < 1:
             raise ControlError(f"a QP needs at least one variable and row, got {k} and {rows}")
@@ -92,6 +99,11 @@ class CorrectionQP:
         self.x = np.zeros(k)
         self._gradient = np.zeros(k)
         self._H_abs = np.zeros((k, k))
+        # The Cholesky solve works in place on Fortran-ordered copies of P and −q.
+        self._dposv = lapack.dposv
+        self._H_factor = np.zeros((k, k), order="F")
+        self._x_free = np.zeros(k)
+        self._outside = np.zeros(k, dtype=bool)
         self._row_sums = np.zeros(k)
         np.take(self._H_flat, self._upper, out=self._P_data, mode="clip")
         P = sparse.csc_matrix(
@@ -125,6 +137,7 @@ class CorrectionQP:
         self.iterations = 0
         self.solves = 0
         self.separable = 0  # solves without workspace rows, in closed form
+        self.interior = 0  # solves whose unconstrained minimizer is in the box
         self.failures = 0
         self.last_failure: object = None  # Clarabel's status of the last failed solve
 
@@ -153,10 +166,16 @@ class CorrectionQP:
         np.multiply(J, self._weights, out=self._JW)
         np.matmul(self._JWt, J, out=self._H)
         np.add(self._H_diagonal, self._damping, out=self._H_diagonal)
-        np.take(self._H_flat, self._upper, out=self._P_data, mode="clip")
         np.matmul(self._JWt, twist, out=self._q)
         np.add(self._q, v_ref, out=self._q)
         np.negative(self._q, out=self._q)
+        if self._interior_minimizer(lo, hi):
+            self.solves += 1
+            self.interior += 1
+            self.iterations = 0
+            self.last_time = self._clock() - start
+            return self.x
+        np.take(self._H_flat, self._upper, out=self._P_data, mode="clip")
         np.copyto(self._b_upper, hi)
         np.negative(lo, out=self._b_lower)
         solver = self._solver
@@ -174,6 +193,27 @@ class CorrectionQP:
             self.last_failure = solution.status
         self.last_time = self._clock() - start
         return self.x
+
+    def _interior_minimizer(self, lo: FloatArray, hi: FloatArray) -> bool:
+        """x ← −P⁻¹q when that lies in ``[lo, hi]`` (True); False leaves x alone."""
+        np.copyto(self._H_factor, self._H)
+        np.negative(self._q, out=self._x_free)
+        _, x_free, info = self._dposv(
+            self._H_factor, self._x_free, lower=0, overwrite_a=1, overwrite_b=1
+        )
+        if info != 0:
+            return False  # not positive definite in floating point: let Clarabel judge
+        np.isfinite(x_free, out=self._outside)
+        if not self._outside.all():
+            return False
+        np.less(x_free, lo, out=self._outside)
+        if self._outside.any():
+            return False
+        np.greater(x_free, hi, out=self._outside)
+        if self._outside.any():
+            return False
+        np.copyto(self.x, x_free)
+        return True
 
     def _projected_gradient(self, v_ref: FloatArray, lo: FloatArray, hi: FloatArray) -> None:
         """x ← the box-constrained minimizer of ½xᵀHx − (…)ᵀx by projected gradient
