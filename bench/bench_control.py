@@ -199,7 +199,19 @@ def qp_alone_figures(solves: int = 20_000) -> list[tuple[str, str, str]]:
     7-joint arm's Jacobian drifting slowly, random twists and references, the box of a
     tick (rows: p50 and p99 of update + solve, over every solve and over the solves
     where a bound is active, which Clarabel answers; the others are the Cholesky
-    solve's)."""
+    solve's). The CPU wake-up latency is held at 0 µs while it runs, as the loop
+    process holds it by default (``cpu_latency``)."""
+    from tmkit_control.realtime import hold_cpu_latency
+
+    latency_fd, _ = hold_cpu_latency(0)
+    try:
+        return _qp_alone_figures(solves)
+    finally:
+        if latency_fd is not None:
+            os.close(latency_fd)
+
+
+def _qp_alone_figures(solves: int) -> list[tuple[str, str, str]]:
     from tmkit.control.qp import CorrectionQP
 
     rng = np.random.default_rng(0)
