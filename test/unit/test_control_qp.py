@@ -24,9 +24,14 @@ def problem(rng: np.random.Generator, k: int):
     return J, twist, weights, v_ref, lo, hi
 
 
-def reference_solution(J, twist, weights, v_ref, lo, hi, regularization):
+def objective(J, twist, weights, v_ref, regularization):
+    """P and q of ½xᵀPx + qᵀx, built independently of the module."""
     P = J.T @ (weights[:, None] * J) + (1.0 + regularization) * np.eye(J.shape[1])
-    q = -(J.T @ (weights * twist) + v_ref)
+    return P, -(J.T @ (weights * twist) + v_ref)
+
+
+def reference_solution(J, twist, weights, v_ref, lo, hi, regularization):
+    P, q = objective(J, twist, weights, v_ref, regularization)
     x = np.clip(np.zeros(len(q)), lo, hi)
     step = 1.0 / np.linalg.eigvalsh(P).max()
     for _ in range(40_000):
@@ -83,13 +88,12 @@ def test_an_unconstrained_minimizer_inside_the_box_is_the_answer() -> None:
     rng = np.random.default_rng(11)
     k = 7
     qp = CorrectionQP(k)
+    wide = np.full(k, 1e3)
     for _ in range(20):
         J, twist, weights, v_ref, _, _ = problem(rng, k)
-        wide = np.full(k, 1e3)
         x = qp.solve(J, twist, weights, v_ref, -wide, wide).copy()
         assert qp.iterations == 0
-        P = J.T @ (weights[:, None] * J) + (1.0 + qp.settings.regularization) * np.eye(k)
-        q = -(J.T @ (weights * twist) + v_ref)
+        P, q = objective(J, twist, weights, v_ref, qp.settings.regularization)
         np.testing.assert_allclose(P @ x + q, 0.0, atol=1e-9)  # stationary, no bound active
     assert qp.interior == 20 and qp.solves == 20
 
