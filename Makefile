@@ -25,7 +25,8 @@ help:
 	@echo "make test    - set up (if needed), lint, and run every test"
 	@echo "make setup   - create .venv, install pinned dependencies, build the workspace"
 	@echo "make lint    - ruff and mypy"
-	@echo "make bench   - run every benchmark under bench/ and write bench/results/report.md"
+	@echo "make bench   - run every benchmark under bench/ and write bench/results/report.md,"
+	@echo "               then the long variants of the tests (QUICK=1: short benchmarks only)"
 	@echo "make clean   - remove the colcon build (keeps .venv)"
 
 setup: $(STAMPS)/workspace
@@ -72,8 +73,12 @@ test: setup
 demo: setup
 	$(ENV) tmkit demo $(DEMO)
 
+# The full run also runs the long (slow) variants of the tests: 100 plan goals, nodes
+# killed mid-execution, the graph split over a veth link, 60 s recordings (the fuzzers'
+# long runs are bench_fuzz's, above).
 bench: setup
 	$(ENV) python bench/run_all.py $(if $(QUICK),--quick)
+	$(if $(QUICK),,$(ENV) pytest --run-slow -m slow test/unit test/integration $(PYTEST_ARGS))
 
 lock:
 	$(VENV)/bin/python scripts/lock.py requirements.lock
