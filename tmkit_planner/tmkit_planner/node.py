@@ -270,16 +270,30 @@ class PlannerNode(Node):
         return prepared
 
     def wait(self, handle: Any, job: Job, began: float) -> None:
+        """Until the job is done: pass a cancel on; feedback at every change of phase
+        (each phase is seen, however short) and at ``feedback_rate`` in between."""
         last = 0.0
+        shown = 0  # phase changes published
         while not job.done.wait(WAIT_PERIOD):
             if handle.is_cancel_requested or not rclpy.ok(context=self.context):
                 job.request_cancel()
             now = time.monotonic()
+            shown = self.publish_phase_changes(handle, job, shown, now - began)
             if now - last >= self.feedback_period:
                 last = now
                 handle.publish_feedback(
                     feedback_msg(job.progress, now - began, queued=not job.started)
                 )
+        self.publish_phase_changes(handle, job, shown, time.monotonic() - began)
+
+    @staticmethod
+    def publish_phase_changes(handle: Any, job: Job, shown: int, elapsed: float) -> int:
+        """Feedback for the phase changes after the first ``shown``; how many now."""
+        changes = job.phase_changes
+        while shown < len(changes):
+            handle.publish_feedback(feedback_msg(changes[shown], elapsed))
+            shown += 1
+        return shown
 
     def answer(self, handle: Any, began: float, goal: Any, job: Job, revision: int) -> Any:
         if job.error is not None:

@@ -34,7 +34,13 @@ class Job:
     cancelled_at: float | None = None  # monotonic s of the (first) cancel request
     finished_at: float | None = None  # monotonic s when the run ended
 
+    #: The progress at each change of phase, in order (so feedback can show every phase,
+    #: however short; appended by the worker, read by the node).
+    phase_changes: list[Progress] = field(default_factory=list)
+
     def report(self, progress: Progress) -> None:
+        if self.progress is None or progress.phase != self.progress.phase:
+            self.phase_changes.append(progress)
         self.progress = progress
 
     def request_cancel(self) -> None:

@@ -14,11 +14,14 @@ column); 130 when interrupted (planning is cancelled cleanly first).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import signal
 import sys
 import tempfile
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
@@ -27,6 +30,31 @@ if TYPE_CHECKING:
 
 NO_PLAN = 3
 INTERRUPTED = 130
+
+
+@contextlib.contextmanager
+def interrupt_flag() -> Iterator[list[int]]:
+    """While the block runs, Ctrl-C (SIGINT) only appends to the yielded list; the loop
+    cancels planning when it sees it. A second Ctrl-C raises KeyboardInterrupt as usual.
+
+    Why not catch KeyboardInterrupt around ``Event.wait``: the exception can land inside
+    the Event's own lock handling and leave its lock held, and the worker's ``set()``
+    then blocks for ever (seen: a cancelled run that never exited)."""
+    interrupts: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield interrupts  # signals reach only the main thread
+        return
+
+    def handler(signum: int, _frame: object) -> None:
+        if interrupts:
+            raise KeyboardInterrupt
+        interrupts.append(signum)
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield interrupts
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -194,16 +222,12 @@ def run(args: argparse.Namespace) -> int:
         finally:
             finished.set()
 
-    # An Event, not Thread.join: a KeyboardInterrupt inside join() can leave the thread
-    # object believing it has ended.
     threading.Thread(target=work, name="tmkit-plan", daemon=True).start()
-    interrupted = False
-    while not finished.is_set():
-        try:
-            finished.wait(0.1)
-        except KeyboardInterrupt:
-            interrupted = True
-            cancel.cancel()
+    with interrupt_flag() as interrupts:
+        while not finished.wait(0.1):
+            if interrupts and not cancel.cancelled:
+                cancel.cancel()
+    interrupted = bool(interrupts)
     reporter.done()
     if "error" in box:
         raise box["error"]  # type: ignore[misc]
