@@ -1,5 +1,6 @@
 """The correction QP: velocity-level tracking with a workspace term (in the style of
-mink and pink), solved by Clarabel set up once and updated each tick.
+mink and pink), solved by Clarabel, set up once and updated on every tick where a bound
+is active (the other ticks have an exact answer in closed form: below).
 
 Over the velocities ``v`` (k,) of the joints that move one end effector, per tick::
 
