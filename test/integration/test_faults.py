@@ -445,9 +445,38 @@ def test_a_simulation_killed_mid_motion_fails_it_and_holds(
 
 
 # ---------------------------------------------------------------------------- slow
+@pytest.fixture
+def sussman_graph(tmp_path: Path) -> Iterator[tuple[LaunchedGraph, GraphClient, Joints]]:
+    """The default graph with the Sussman start scene (the planner plans from the scene
+    node's scene: the Sussman goal needs its blocks where the Sussman scene has them), on
+    a domain of its own, with a client and its joint-state watch."""
+    import rclpy
+    from rclpy.context import Context
+
+    scene = {"scene_files": [str(REPO_ROOT / "config/domains/sussman/sussman-start.robray")]}
+    with exclusive_domain() as domain:
+        launched = LaunchedGraph(graph_file(tmp_path, {"scene": scene}), ros_env(domain), tmp_path)
+        context = Context()
+        rclpy.init(context=context, domain_id=domain)
+        c = GraphClient(context, "faults_sussman_client")
+        try:
+            launched.wait_up(("recorder", "scene", "sim", "control", "planner"), UP_S)
+            yield launched, c, Joints(c)
+        finally:
+            c.close()
+            context.try_shutdown()
+            launched.stop()
+
+
 @pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="replanning while an object is held: the live scene has the grasp's reparent but "
+    "not the touches the grasp allowed, so the start is in collision (block-finger); the "
+    "scene node should carry allowed pairs with its revision (issue 8)",
+)
 def test_killing_nodes_while_a_planned_plan_executes(
-    graph: LaunchedGraph, client: GraphClient, joints: Joints
+    sussman_graph: tuple[LaunchedGraph, GraphClient, Joints],
 ) -> None:
     """The Sussman plan planned and executed; the controller killed mid-execution, then
     the plan planned again from where the robot is and executed to the end; the scene
@@ -456,6 +485,7 @@ def test_killing_nodes_while_a_planned_plan_executes(
     from tmkit_interfaces.action import Execute, Plan
     from tmkit_interfaces.srv import GetScene, ResetScene
 
+    graph, client, joints = sussman_graph
     assert client.call(client.reset, ResetScene.Request()).success
     go_neutral(client)
 
