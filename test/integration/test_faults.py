@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 import pytest
 from support.control_rig import RIGHT_ARM, neutral_goal
+from support.e2e_graph import SUSSMAN_START
 from support.graph_rig import GraphClient, LaunchedGraph, graph_file
 from support.ros import REPO_ROOT, exclusive_domain, ros_env, start_node, wait_until
 
@@ -57,10 +58,12 @@ def domain() -> Iterator[int]:
         yield domain
 
 
-@pytest.fixture(scope="module")
-def graph(domain: int, tmp_path_factory: pytest.TempPathFactory) -> Iterator[LaunchedGraph]:
-    directory = tmp_path_factory.mktemp("faults")
-    launched = LaunchedGraph(graph_file(directory), ros_env(domain), directory)
+@contextlib.contextmanager
+def whole_graph(
+    directory: Path, domain: int, parameters: dict[str, dict[str, Any]] | None = None
+) -> Iterator[LaunchedGraph]:
+    """The default graph (with ``parameters`` per node) launched and up, stopped after."""
+    launched = LaunchedGraph(graph_file(directory, parameters), ros_env(domain), directory)
     try:
         launched.wait_up(("recorder", "scene", "sim", "control", "planner"), UP_S)
         yield launched
@@ -68,19 +71,32 @@ def graph(domain: int, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Lau
         launched.stop()
 
 
-@pytest.fixture(scope="module")
-def client(domain: int) -> Iterator[GraphClient]:
+@contextlib.contextmanager
+def graph_client(domain: int, name: str) -> Iterator[GraphClient]:
+    """A client of the graph on ``domain``, in a ROS context of its own."""
     import rclpy
     from rclpy.context import Context
 
     context = Context()
     rclpy.init(context=context, domain_id=domain)
-    c = GraphClient(context, "faults_client")
+    c = GraphClient(context, name)
     try:
         yield c
     finally:
         c.close()
         context.try_shutdown()
+
+
+@pytest.fixture(scope="module")
+def graph(domain: int, tmp_path_factory: pytest.TempPathFactory) -> Iterator[LaunchedGraph]:
+    with whole_graph(tmp_path_factory.mktemp("faults"), domain) as launched:
+        yield launched
+
+
+@pytest.fixture(scope="module")
+def client(domain: int) -> Iterator[GraphClient]:
+    with graph_client(domain, "faults_client") as c:
+        yield c
 
 
 class Joints:
@@ -450,22 +466,13 @@ def sussman_graph(tmp_path: Path) -> Iterator[tuple[LaunchedGraph, GraphClient, 
     """The default graph with the Sussman start scene (the planner plans from the scene
     node's scene: the Sussman goal needs its blocks where the Sussman scene has them), on
     a domain of its own, with a client and its joint-state watch."""
-    import rclpy
-    from rclpy.context import Context
-
-    scene = {"scene_files": [str(REPO_ROOT / "config/domains/sussman/sussman-start.robray")]}
-    with exclusive_domain() as domain:
-        launched = LaunchedGraph(graph_file(tmp_path, {"scene": scene}), ros_env(domain), tmp_path)
-        context = Context()
-        rclpy.init(context=context, domain_id=domain)
-        c = GraphClient(context, "faults_sussman_client")
-        try:
-            launched.wait_up(("recorder", "scene", "sim", "control", "planner"), UP_S)
-            yield launched, c, Joints(c)
-        finally:
-            c.close()
-            context.try_shutdown()
-            launched.stop()
+    scene = {"scene_files": [str(SUSSMAN_START)]}
+    with (
+        exclusive_domain() as domain,
+        graph_client(domain, "faults_sussman_client") as c,
+        whole_graph(tmp_path, domain, {"scene": scene}) as launched,
+    ):
+        yield launched, c, Joints(c)
 
 
 @pytest.mark.slow

@@ -225,8 +225,8 @@ def run(args: argparse.Namespace) -> int:
     threading.Thread(target=work, name="tmkit-plan", daemon=True).start()
     with interrupt_flag() as interrupts:
         while not finished.wait(0.1):
-            if interrupts and not cancel.cancelled:
-                cancel.cancel()
+            if interrupts:
+                cancel.cancel()  # (idempotent: its hooks run once)
     interrupted = bool(interrupts)
     reporter.done()
     if "error" in box:

@@ -159,11 +159,8 @@ class CorrectionQP:
         if not self._weights_flat.any():
             np.divide(v_ref, self._damping, out=self.x)
             np.clip(self.x, lo, hi, out=self.x)
-            self.solves += 1
             self.separable += 1
-            self.iterations = 0
-            self.last_time = self._clock() - start
-            return self.x
+            return self._answered_without_clarabel(start)
         np.multiply(J, self._weights, out=self._JW)
         np.matmul(self._JWt, J, out=self._H)
         np.add(self._H_diagonal, self._damping, out=self._H_diagonal)
@@ -171,11 +168,8 @@ class CorrectionQP:
         np.add(self._q, v_ref, out=self._q)
         np.negative(self._q, out=self._q)
         if self._interior_minimizer(lo, hi):
-            self.solves += 1
             self.interior += 1
-            self.iterations = 0
-            self.last_time = self._clock() - start
-            return self.x
+            return self._answered_without_clarabel(start)
         np.take(self._H_flat, self._upper, out=self._P_data, mode="clip")
         np.copyto(self._b_upper, hi)
         np.negative(lo, out=self._b_lower)
@@ -192,6 +186,13 @@ class CorrectionQP:
             self.failures += 1
             self.iterations = 0
             self.last_failure = solution.status
+        self.last_time = self._clock() - start
+        return self.x
+
+    def _answered_without_clarabel(self, start: float) -> FloatArray:
+        """The bookkeeping of a solve answered in closed form (x already set)."""
+        self.solves += 1
+        self.iterations = 0
         self.last_time = self._clock() - start
         return self.x
 
