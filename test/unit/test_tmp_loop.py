@@ -273,3 +273,16 @@ def test_a_refinement_that_misses_its_task_state_fails() -> None:
     assert result.statistics.refinements_failed >= 1
     assert "ends in another task state" in result.message
     assert "(POSITION b) should be table__-1__1, is table__0__1" in result.message
+
+
+def test_a_start_just_outside_the_limits_is_planned_from_inside_them() -> None:
+    tmp = problem(START, GOAL, POSTS)
+    table = tmp.start_scene.variables
+    k = table.index_of("lift")
+    vector = tmp.start_config.vector.copy()
+    vector[k] = table.upper[k] + 1e-3  # a measured start: within the tolerance, not the limits
+    outside = dataclasses.replace(tmp, start_config=table.configuration(vector))
+    result = plan(outside, TmpOptions(motion_timeout=10.0))
+    check_plan(result, outside)
+    assert result.plan is not None and result.plan.start is not None
+    assert result.plan.start.values[k] == table.upper[k]

@@ -17,6 +17,9 @@ ways a run ends are outcomes.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
+
+import numpy as np
 
 from tmkit.motion import CancelToken, MotionPlanner
 from tmkit.semantics.facts import task_problem
@@ -31,8 +34,10 @@ from tmkit.tmp.problem import TmpProblem
 from tmkit.tmp.progress import Phase, Progress, ProgressSink, ignore
 from tmkit.tmp.statistics import Counters
 
-#: Start values may be this far outside the joint limits (rad or m): rounding.
-START_LIMIT_TOLERANCE = 1e-6
+#: Start values may be this far outside the joint limits (rad or m): a measured start
+#: has noise, and a joint held against its stop reads beyond it (the simulated Baxter's
+#: fingers, pushed by a block, read up to 0.2 mm past their limit).
+START_LIMIT_TOLERANCE = 2e-3
 
 
 def start_problem(problem: TmpProblem, planner: MotionPlanner) -> str | None:
@@ -57,6 +62,18 @@ def start_problem(problem: TmpProblem, planner: MotionPlanner) -> str | None:
         shown = ", ".join(f"{a}–{b}" for a, b in pairs[:6])
         return f"the start is in collision: {shown}"
     return None
+
+
+def within_limits(problem: TmpProblem) -> TmpProblem:
+    """``problem`` with its start moved into the joint limits: a measured start may be up
+    to :data:`START_LIMIT_TOLERANCE` outside them, and the motion planners and
+    the plan verification, which allow no such slack, must see it inside."""
+    config = problem.start_config
+    table = config.table
+    inside = np.clip(config.vector, table.lower, table.upper)
+    if np.array_equal(inside, config.vector):
+        return problem
+    return replace(problem, start_config=table.configuration(inside))
 
 
 def plan(
@@ -92,6 +109,7 @@ def plan(
         invalid = start_problem(problem, planner)
     if invalid is not None:
         return finish(Outcome.INVALID_START, invalid)
+    problem = within_limits(problem)
     with clock.stage("facts") as counts:
         task = task_problem(
             problem.domain,
