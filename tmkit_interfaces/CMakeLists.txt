@@ -24,6 +24,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SimulationStatus.msg"
   "srv/GetScene.srv"
   "srv/ApplyReparent.srv"
+  "srv/ChangeContacts.srv"
   "srv/ResetScene.srv"
   "srv/StepSimulation.srv"
   "srv/RenderImage.srv"

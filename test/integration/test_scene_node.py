@@ -1,6 +1,7 @@
 """The scene node as a real process, checked from this process over DDS: every topic
 (latched ones by late subscribers), /tf following /joint_states, the services, the
-reparent events, reset, a compiled scene, and a clear exit for a bad scene."""
+reparent events, changes of the allowed contacts, reset, a compiled scene, and a clear
+exit for a bad scene."""
 
 from __future__ import annotations
 
@@ -195,8 +196,8 @@ def test_services_events_and_reset(
     from tf2_msgs.msg import TFMessage
     from tmkit_scene.convert import graph_of, matrix_of
 
-    from tmkit_interfaces.msg import ReparentEvent, SceneGraph
-    from tmkit_interfaces.srv import ApplyReparent, GetScene, ResetScene
+    from tmkit_interfaces.msg import AllowedCollision, ReparentEvent, SceneGraph
+    from tmkit_interfaces.srv import ApplyReparent, ChangeContacts, GetScene, ResetScene
 
     node = start_scene_node(node_env, tmp_path, [SCENE])
     processes.append(node)
@@ -254,11 +255,38 @@ def test_services_events_and_reset(
         assert not refused.success and reason in refused.reason, refused.reason
         assert refused.revision == 2
     assert node.alive()
+
+    def contacts(
+        allow: list[tuple[str, str]], end: list[tuple[str, str]], revision: int = 0
+    ) -> Any:
+        request = ChangeContacts.Request(
+            allow=[AllowedCollision(frame_a=a, frame_b=b) for a, b in allow],
+            end=[AllowedCollision(frame_a=a, frame_b=b) for a, b in end],
+            expected_revision=revision,
+        )
+        return probe.call(ChangeContacts, "/scene/change_contacts", request)
+
+    finger = "r_gripper_l_finger_tip"
+    touch = contacts([(finger, "block_a")], [], revision=2)
+    assert touch.success and touch.revision == 3
+    scene = probe.call(GetScene, "/scene/get_scene", GetScene.Request()).scene
+    assert graph_of(scene).is_allowed("block_a", finger) and scene.revision == 3
+    assert contacts([("block_a", finger)], []).revision == 3  # already allowed: no change
+    for allow, end, revision, reason in [
+        ([("block_a", "ghost")], [], 0, "unknown frame 'ghost'"),
+        ([("block_a", "block_b")], [("block_b", "block_a")], 0, "both allowed and ended"),
+        ([], [("block_a", finger)], 2, "stale revision: the scene is at revision 3"),
+    ]:
+        refused = contacts(allow, end, revision)
+        assert not refused.success and reason in refused.reason, refused.reason
+        assert refused.revision == 3
+    assert node.alive()
     reset = probe.call(ResetScene, "/scene/reset", ResetScene.Request())
-    assert reset.success and reset.revision == 3
+    assert reset.success and reset.revision == 4
     after = probe.call(GetScene, "/scene/get_scene", GetScene.Request()).scene
-    assert after.revision == 3
+    assert after.revision == 4
     assert next(f for f in after.frames if f.name == "block_a").parent == "front_table"
+    assert graph_of(after).allowed_collisions == loaded.allowed_collisions
     assert len(probe.received["/scene/reparent"]) == 1  # refusals publish no event
 
 

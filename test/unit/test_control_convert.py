@@ -15,7 +15,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from tmkit.control.errors import GoalRejectedError
 from tmkit.control.plan_input import ReparentSpec
-from tmkit_interfaces.msg import PlanSegment, PlanStep, TaskMotionPlan
+from tmkit.plan.model import AllowedContacts
+from tmkit_interfaces.msg import AllowedCollision, PlanSegment, PlanStep, TaskMotionPlan
 
 
 def trajectory(times, positions, velocities=None) -> JointTrajectory:
@@ -50,6 +51,16 @@ def test_plans() -> None:
     plan = plan_of(msg)
     assert plan.variables == ("a", "b") and plan.segment_count == 2
     assert plan.steps[0].segments[1] == ReparentSpec("block", "hand")
+    touch = PlanSegment(
+        kind=PlanSegment.CONTACTS,
+        allow_contacts=[AllowedCollision(frame_a="hand", frame_b="block")],
+    )
+    msg.steps[0].segments.insert(1, touch)
+    assert plan_of(msg).steps[0].segments[1] == AllowedContacts(allow=(("block", "hand"),))
+    touch.end_contacts = [AllowedCollision(frame_a="block", frame_b="hand")]
+    with pytest.raises(GoalRejectedError, match=r"segment 1: .* both allowed and ended"):
+        plan_of(msg)
+    del msg.steps[0].segments[1]
     msg.steps[0].segments[1].kind = 7
     with pytest.raises(
         GoalRejectedError, match=r"step 0 \(PICK-UP block\), segment 1: unknown segment kind 7"

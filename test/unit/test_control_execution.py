@@ -3,7 +3,9 @@
 closing hand is at it), and the state machine runs at 100 Hz. With the workspace
 correction the grasp of a block 2 cm from where the plan assumed it succeeds and the
 block lands where the plan puts it; without it the grasp misses (GRASP_FAILED).
-Cancels, refused reparents and a gripper closing on nothing end as they should."""
+Cancels, refused reparents and a gripper closing on nothing end as they should; the
+plan's changes of the allowed contacts are passed on to the scene in order, without
+separating an approach from its grasp."""
 
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from support.control_scenes import (
 from tmkit.control.codes import ResultCode
 from tmkit.control.controller import Controller
 from tmkit.control.execution import (
+    CallContacts,
     CallReparent,
     ExecutionSettings,
     Finish,
@@ -35,17 +38,26 @@ from tmkit.control.plan_input import PlanSpec, ReparentSpec, StepSpec
 from tmkit.control.program import compile_plan
 from tmkit.control.tracker import Tracker
 from tmkit.control.trajectory import trajectory_spec
+from tmkit.plan.model import AllowedContacts
 from tmkit.scene.kinematics import KinematicModel
 from tmkit.scene.transforms import from_translation_rpy
 
 DT = 0.001
 GRASP = grasp_configuration()
 PLACE = GRASP + np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+TOUCH = AllowedContacts(allow=(("block", "ee"),))
+UNTOUCH = AllowedContacts(end=(("block", "ee"),))
 
 
 class Run:
     def __init__(
-        self, offset=(0.0, 0.02, 0.0), measured_objects=True, reparent_ok=True, correct=True
+        self,
+        offset=(0.0, 0.02, 0.0),
+        measured_objects=True,
+        reparent_ok=True,
+        correct=True,
+        contacts=False,
+        contacts_answer: bool | None = True,
     ) -> None:
         graph = arm_graph()
         self.model = KinematicModel(graph)
@@ -59,17 +71,27 @@ class Run:
         self.controller.initialize(self.plant.q)
         self.world = BlockWorld(self.graph, from_translation_rpy(offset) @ self.T_planned)
         self.measured_objects, self.reparent_ok = measured_objects, reparent_ok
+        self.contacts_answer = contacts_answer
+        touch, untouch = ((TOUCH,), (UNTOUCH,)) if contacts else ((), ())
         plan = PlanSpec(
             (*ARM_JOINTS, FINGER),
             np.r_[ARM_HOME, 0.02],
             (
                 StepSpec(
                     "PICK-UP block",
-                    (trajectory_spec(ARM_JOINTS, [ARM_HOME, GRASP]), ReparentSpec("block", "ee")),
+                    (
+                        trajectory_spec(ARM_JOINTS, [ARM_HOME, GRASP]),
+                        *touch,
+                        ReparentSpec("block", "ee"),
+                    ),
                 ),
                 StepSpec(
                     "PUT-DOWN block",
-                    (trajectory_spec(ARM_JOINTS, [GRASP, PLACE]), ReparentSpec("block", "table")),
+                    (
+                        trajectory_spec(ARM_JOINTS, [GRASP, PLACE]),
+                        ReparentSpec("block", "table"),
+                        *untouch,
+                    ),
                 ),
             ),
         )
@@ -78,6 +100,7 @@ class Run:
             program, self.joints, ["ee"], ExecutionSettings(correct=correct)
         )
         self.reparents: list[tuple[str, str]] = []
+        self.scene_calls: list[object] = []  # reparents and changes of contacts, in order
         self.t = 0.0
 
     # Sensing, as the node answers it
@@ -97,8 +120,14 @@ class Run:
                 self.controller.submit(d.segment)
             elif isinstance(d, StopMotion):
                 self.controller.request_stop()
+            elif isinstance(d, CallContacts):
+                self.scene_calls.append(d.change)
+                if self.contacts_answer is not None:
+                    ok = self.contacts_answer
+                    self.machine.reparent_answered(ok, "" if ok else "unknown frame 'block'")
             elif isinstance(d, CallReparent):
                 self.reparents.append((d.frame, d.new_parent))
+                self.scene_calls.append((d.frame, d.new_parent))
                 self.machine.reparent_answered(
                     self.reparent_ok, "" if self.reparent_ok else "stale revision"
                 )
@@ -185,3 +214,27 @@ def test_without_object_poses_a_hand_closing_on_nothing_fails() -> None:
 def test_without_object_poses_a_good_grasp_holds() -> None:
     run = Run(offset=(0.0, 0.0, 0.0), measured_objects=False)
     assert run.run().code is ResultCode.SUCCESSFUL
+
+
+def test_changes_of_contacts_go_to_the_scene_in_order_and_keep_the_correction() -> None:
+    run = Run(contacts=True)  # the block 2 cm off: only the grasp approach's task gets it
+    result = run.run()
+    assert result.code is ResultCode.SUCCESSFUL, result.message
+    assert run.scene_calls == [TOUCH, ("block", "ee"), ("block", "table"), UNTOUCH]
+    (frame, error), *_ = run.machine.placements
+    assert frame == "block" and error < 0.005
+
+
+def test_a_refused_change_of_contacts_ends_the_run() -> None:
+    run = Run(contacts=True, contacts_answer=False)
+    result = run.run()
+    assert result.code is ResultCode.REPARENT_REJECTED
+    assert "refused the change of the allowed contacts: unknown frame" in result.message
+    assert run.reparents == []
+
+
+def test_an_unanswered_change_of_contacts_times_out() -> None:
+    run = Run(contacts=True, contacts_answer=None)
+    result = run.run()
+    assert result.code is ResultCode.REPARENT_REJECTED
+    assert "did not answer the change of the allowed contacts" in result.message

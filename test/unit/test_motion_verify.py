@@ -10,7 +10,14 @@ from test_motion_fixtures import planar_arm
 from tmkit.control.interpolation import TrajectoryInterpolator, TrajectoryPoints
 from tmkit.motion import verify_plan, verify_segment, verify_segments
 from tmkit.motion.timing import time_parametrize
-from tmkit.plan.model import MotionSegment, PlanStep, Reparent, StartConfiguration, TaskMotionPlan
+from tmkit.plan.model import (
+    AllowedContacts,
+    MotionSegment,
+    PlanStep,
+    Reparent,
+    StartConfiguration,
+    TaskMotionPlan,
+)
 from tmkit.scene import Box, Frame, Geometry
 from tmkit.scene.collision import CollisionChecker
 from tmkit.scene.transforms import from_translation_rpy
@@ -157,3 +164,24 @@ def test_a_reparent_that_cannot_be_made_is_a_failure() -> None:
     report = verify_plan(scene, plan)
     assert report.failure is not None and report.failure.reason == "reparent"
     assert "mug" in report.failure.detail
+
+
+def test_a_plans_changes_of_contacts_apply_from_where_they_stand() -> None:
+    scene = cup_scene()
+    start = StartConfiguration(VARIABLES, np.zeros(3))
+    swing = timed([[0.0, 0.0, 0.0], [1.5708, 0.0, 0.0]])
+    pick = (timed([[0.0, 0.0, 0.0]]), Reparent("cup", "tip"))
+
+    def plan(*contacts: AllowedContacts) -> TaskMotionPlan:
+        return TaskMotionPlan(
+            (PlanStep("PICK cup", pick), PlanStep("MOVE", (*contacts, swing))), start
+        )
+
+    assert not verify_plan(scene, plan()).ok  # the held cup hits the shelf
+    touch = AllowedContacts(allow=(("cup", "shelf"),))
+    assert verify_plan(scene, plan(touch)).ok  # allowed before the swing
+    ended = AllowedContacts(end=(("cup", "shelf"),))
+    assert not verify_plan(scene, plan(touch, ended)).ok  # allowed, then no longer
+    report = verify_plan(scene, plan(AllowedContacts(allow=(("cup", "ghost"),))))
+    assert report.failure is not None and report.failure.reason == "contacts"
+    assert "ghost" in report.failure.detail

@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tmkit.plan import (
+    AllowedContacts,
     MotionSegment,
     PlanError,
     PlanHeader,
@@ -187,3 +188,80 @@ def test_words_and_columns_are_those_of_whitespace_splitting(raw: str) -> None:
     code = raw.split("#", 1)[0]
     assert line.tokens == tuple(code.split())
     assert all(code[c - 1 :].startswith(t) for t, c in zip(line.tokens, line.columns, strict=True))
+
+
+CONTACTS = """\
+a PICK-UP block_a table 0 0
+m j1 j2
+p 0 0
+p 0.5 0.25
+#@ allow block_a finger_l
+#@ allow finger_r block_a   # pairs are unordered
+r block_a hand
+a PUT-DOWN block_a table 1 0
+r block_a table
+#@ end block_a finger_l
+#@ end block_a finger_r
+"""
+
+
+def test_contact_changes_read_as_segments_and_round_trip() -> None:
+    plan = parse_plan(CONTACTS)
+    allow, end = plan.contact_changes()
+    assert allow == AllowedContacts(allow=(("block_a", "finger_l"), ("block_a", "finger_r")))
+    assert end == AllowedContacts(end=(("block_a", "finger_l"), ("block_a", "finger_r")))
+    kinds = [type(s).__name__ for step in plan.steps for s in step.segments]
+    assert kinds == ["MotionSegment", "AllowedContacts", "Reparent", "Reparent", "AllowedContacts"]
+    assert parse_plan(format_plan(plan)) == plan
+
+
+def test_the_original_reads_contact_lines_as_comments() -> None:
+    """What an original reader sees: everything after '#' dropped."""
+    stripped = "\n".join(line.split("#", 1)[0] for line in CONTACTS.splitlines())
+    plan = parse_plan(stripped)
+    assert plan.contact_changes() == ()
+    assert plan.reparents() == parse_plan(CONTACTS).reparents()
+
+
+@pytest.mark.parametrize(
+    ("line", "where", "words"),
+    [
+        ("#@ allow a", "1:10", "'allow' takes 2 frame names, got 1"),
+        ("#@ allow a b c", "1:14", "'allow' takes 2 frame names, got 3"),
+        ("#@ touch a b", "1:4", "not a contact statement"),
+        ("#@", "1:1", "not a contact statement"),
+        ("#@ end a a", "1:10", "a contact of 'a' with itself"),
+        ("#@ allow a b\n#@ end b a", "1:1", "both allowed and ended"),
+    ],
+)
+def test_bad_contact_lines_name_line_and_column(line: str, where: str, words: str) -> None:
+    with pytest.raises(PlanError, match=words) as caught:
+        parse_plan(line + "\n", "c.tmp")
+    assert str(caught.value).startswith(f"c.tmp:{where}:")
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.sampled_from(["allow", "end"]),
+            st.sampled_from(["a", "b", "c"]),
+            st.sampled_from(["a", "b", "c"]),
+        ),
+        max_size=8,
+    ),
+    st.sets(st.sampled_from([("a", "b"), ("a", "c"), ("b", "c")])),
+)
+def test_a_merged_change_has_the_effect_of_its_parts_in_order(
+    changes: list[tuple[str, str, str]], start: set[tuple[str, str]]
+) -> None:
+    parts = [
+        AllowedContacts(allow=((a, b),)) if word == "allow" else AllowedContacts(end=((a, b),))
+        for word, a, b in changes
+        if a != b
+    ]
+    allowed, merged = frozenset(start), AllowedContacts()
+    for part in parts:
+        allowed = part.applied_to(allowed)
+        merged = merged.then(part)
+    assert merged.applied_to(frozenset(start)) == allowed

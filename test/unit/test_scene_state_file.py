@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +55,28 @@ def test_nothing_moved_is_an_empty_state_and_frames_swapping_places_restore() ->
     state = scene_state(loaded, current, 3, SOURCES, "")
     restored = restore_scene(loaded, state)
     assert restored.ancestors("object_0")[:2] == ("object_1", "block_top")
+
+
+def test_contacts_allowed_and_ended_since_load_are_kept(tmp_path: Path) -> None:
+    loaded = arm_scene().allow_collision("base", "table")
+    current = loaded.reparent("block", "gripper").allow_collision("block", "gripper")
+    current = current.with_allowed_collisions(current.allowed_collisions - {("base", "table")})
+    state = scene_state(loaded, current, 4, SOURCES, "")
+    assert state.allowed == (("block", "gripper"),) and state.ended == (("base", "table"),)
+    path = tmp_path / "scene.json"
+    write_state(path, state)
+    again = read_state(path)
+    assert again == state
+    restored = restore_scene(loaded, again)
+    assert restored.allowed_collisions == current.allowed_collisions
+    # a state file written before contacts were kept has none
+    document = json.loads(path.read_text())
+    del document["allowed"], document["ended"]
+    path.write_text(json.dumps(document))
+    old = read_state(path)
+    assert old is not None and old.allowed == () and old.ended == ()
+    with pytest.raises(SceneError, match="frame of an allowed contact"):
+        restore_scene(loaded, replace(state, allowed=(("block", "ghost"),)))
 
 
 def test_the_file_is_replaced_whole_and_leaves_no_temporary(tmp_path: Path) -> None:
@@ -106,6 +129,9 @@ def good_document() -> dict[str, object]:
             {"moved": [{"frame": "b", "parent": "g", "T_parent_frame": [2.0] * 16}]},
             "not a rigid transform",
         ),
+        ({"allowed": [["a"]]}, "pairs of two different frame names"),
+        ({"allowed": [["a", "a"]]}, "pairs of two different frame names"),
+        ({"ended": "a b"}, "ended is 'a b'"),
     ],
 )
 def test_bad_documents_are_errors_naming_the_file(

@@ -13,7 +13,7 @@ import pytest
 from test_tmp_fixtures import ARM, cell_position, scara_scene
 
 from tmkit.motion import MotionPlanner, MotionSettings, Orientation, PoseGoal
-from tmkit.plan.model import MotionSegment, Reparent
+from tmkit.plan.model import AllowedContacts, MotionSegment, Reparent
 from tmkit.scene import SceneGraph
 from tmkit.semantics import (
     RefinementContext,
@@ -115,14 +115,17 @@ def test_reparent_keeps_the_pose_and_contacts_come_and_go(planner: MotionPlanner
     scene = scara_scene({"a": (0, 0)})
     begin = start(scene, planner)
     touching = allow_touch(begin, "a", ARM)
-    assert touching.records == begin.records  # not a segment
+    check_extends(begin, touching, AllowedContacts)  # a segment: execution tells the scene
+    assert touching.records[-1].segment == AllowedContacts(allow=(("a", "finger"),))
     assert touching.final_scene.is_allowed("a", "finger")
+    assert allow_touch(touching, "a", ARM) is touching  # nothing new: no segment
     held = reparent(touching, "a", ARM.tip)
     check_extends(touching, held, Reparent)
     assert held.records[-1].segment == Reparent("a", "hand")
     assert held.final_scene["a"].parent == "hand"
     np.testing.assert_allclose(tf_abs(held, "a"), tf_abs(begin, "a"), atol=1e-12)
     done = end_touch(held, "a", ARM)
+    assert done.records[-1].segment == AllowedContacts(end=(("a", "finger"),))
     assert not done.final_scene.is_allowed("a", "finger")
     assert done.final_scene.allowed_collisions == scene.allowed_collisions
     with pytest.raises(SemanticsError, match="unknown frame 'ghost'"):

@@ -15,7 +15,7 @@ import pytest
 from test_tmp_fixtures import all_cells, arm_at, cell_position, make_semantics, problem
 
 from tmkit.plan import format_plan, parse_plan
-from tmkit.plan.model import MotionSegment, Reparent
+from tmkit.plan.model import AllowedContacts, MotionSegment, Reparent
 from tmkit.semantics import SemanticsError
 from tmkit.task import validate
 from tmkit.task.plans import Operator
@@ -43,8 +43,14 @@ def check_plan(result, tmp) -> None:
     position = dict(zip(plan_value.start.variables, plan_value.start.values, strict=True))
     table = tmp.start_scene.variables
     held: set[str] = set()
+    allowed = set(tmp.start_scene.allowed_collisions)
     for step in plan_value.steps:
         for segment in step.segments:
+            if isinstance(segment, AllowedContacts):
+                assert not set(segment.allow) & allowed  # only new pairs are allowed
+                assert set(segment.end) <= allowed  # only allowed pairs end
+                allowed = set(segment.applied_to(frozenset(allowed)))
+                continue
             if isinstance(segment, Reparent):
                 if segment.new_parent == "hand":
                     assert not held
@@ -59,9 +65,12 @@ def check_plan(result, tmp) -> None:
             assert np.all(segment.waypoints >= table.lower[columns] - 1e-9)
             assert np.all(segment.waypoints <= table.upper[columns] + 1e-9)
             position.update(zip(segment.variables, segment.end, strict=True))
+    # every contact a grasp allowed has ended with the plan
+    assert allowed == set(tmp.start_scene.allowed_collisions)
     # the plan file round-trips
     again = parse_plan(format_plan(plan_value))
     assert again.actions == plan_value.actions
+    assert again.contact_changes() == plan_value.contact_changes()
     assert [m.variables for m in again.motions()] == [m.variables for m in plan_value.motions()]
 
 

@@ -22,6 +22,8 @@ from tmkit.control.errors import GoalRejectedError
 from tmkit.control.plan_input import PlanSpec, ReparentSpec, SegmentSpec, StepSpec, describe
 from tmkit.control.statistics import LoopSummary
 from tmkit.control.trajectory import TrajectorySpec, trajectory_spec
+from tmkit.plan.errors import PlanError
+from tmkit.plan.model import AllowedContacts
 from tmkit_interfaces.msg import LoopStatistics as LoopStatisticsMsg
 from tmkit_interfaces.msg import PlanSegment, TaskMotionPlan
 
@@ -85,13 +87,26 @@ def plan_of(msg: TaskMotionPlan) -> PlanSpec:
                 if not segment.frame:
                     raise GoalRejectedError(f"{what}: a reparent names no frame")
                 segments.append(ReparentSpec(segment.frame, segment.new_parent))
+            elif segment.kind == PlanSegment.CONTACTS:
+                segments.append(contacts_of(segment, what))
             else:
                 raise GoalRejectedError(
                     f"{what}: unknown segment kind {segment.kind}",
-                    expected="MOTION (0) or REPARENT (1)",
+                    expected="MOTION (0), REPARENT (1) or CONTACTS (2)",
                 )
         steps.append(StepSpec(step.action, tuple(segments)))
     return PlanSpec(tuple(msg.variables), np.array(msg.start, dtype=np.float64), tuple(steps))
+
+
+def contacts_of(segment: PlanSegment, what: str) -> AllowedContacts:
+    """The change of allowed contacts of a CONTACTS segment."""
+    try:
+        return AllowedContacts(
+            tuple((str(c.frame_a), str(c.frame_b)) for c in segment.allow_contacts),
+            tuple((str(c.frame_a), str(c.frame_b)) for c in segment.end_contacts),
+        )
+    except PlanError as error:
+        raise GoalRejectedError(f"{what}: {error.message}") from None
 
 
 def tolerances_of(

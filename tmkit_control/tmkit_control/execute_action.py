@@ -19,6 +19,7 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from tmkit.control.codes import ResultCode
 from tmkit.control.errors import GoalRejectedError
 from tmkit.control.execution import (
+    CallContacts,
     CallReparent,
     ExecutionSettings,
     Finish,
@@ -30,7 +31,8 @@ from tmkit.control.motion import Timing
 from tmkit.control.program import CompileSettings, compile_plan
 from tmkit_control.convert import plan_of, seconds
 from tmkit_interfaces.action import Execute
-from tmkit_interfaces.srv import ApplyReparent
+from tmkit_interfaces.msg import AllowedCollision
+from tmkit_interfaces.srv import ApplyReparent, ChangeContacts
 
 if TYPE_CHECKING:
     from tmkit_control.node import ControlNode
@@ -163,6 +165,8 @@ class ExecuteServer:
                     loop.request_stop()
                 elif isinstance(directive, CallReparent):
                     self._reparent(machine, directive)
+                elif isinstance(directive, CallContacts):
+                    self._contacts(machine, directive)
                 elif isinstance(directive, Finish):
                     return directive
             if machine.finished is not None:
@@ -194,6 +198,29 @@ class ExecuteServer:
             machine.reparent_answered(bool(response.success), str(response.reason))
 
         future.add_done_callback(done)
+
+    def _contacts(self, machine: PlanExecution, directive: CallContacts) -> None:
+        client = self.node.change_contacts
+        if not client.service_is_ready():
+            machine.reparent_answered(
+                False, "the scene node's /scene/change_contacts is not available"
+            )
+            return
+        change = directive.change
+        request = ChangeContacts.Request(
+            allow=[AllowedCollision(frame_a=a, frame_b=b) for a, b in change.allow],
+            end=[AllowedCollision(frame_a=a, frame_b=b) for a, b in change.end],
+        )
+
+        def done(f: Any) -> None:
+            try:
+                response = f.result()
+            except Exception as error:  # a failed call is a refused change
+                machine.reparent_answered(False, repr(error))
+                return
+            machine.reparent_answered(bool(response.success), str(response.reason))
+
+        client.call_async(request).add_done_callback(done)
 
     def _feedback(self, machine: PlanExecution, status: Any) -> Execute.Feedback:
         progress = machine.progress()

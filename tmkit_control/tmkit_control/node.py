@@ -69,7 +69,7 @@ from tmkit_control.scene_link import SceneLink, grippers_of
 from tmkit_control.state_input import JointStateInput
 from tmkit_interfaces.msg import ControllerState
 from tmkit_interfaces.msg import LoopStatistics as LoopStatisticsMsg
-from tmkit_interfaces.srv import ApplyReparent, GetScene
+from tmkit_interfaces.srv import ApplyReparent, ChangeContacts, GetScene
 
 EXIT_OK = 0
 EXIT_BAD_PARAMETERS = 2
@@ -107,6 +107,9 @@ class ControlNode(Node):
         )
         self.apply_reparent = self.create_client(
             ApplyReparent, "/scene/apply_reparent", callback_group=self.actions
+        )
+        self.change_contacts = self.create_client(
+            ChangeContacts, "/scene/change_contacts", callback_group=self.actions
         )
         self.scene_link = SceneLink(self, self.get_scene)
         self.graph = self.scene_link.load(p)

@@ -26,7 +26,7 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from tmkit.errors import one_of
-from tmkit.plan.model import MotionSegment, TaskMotionPlan
+from tmkit.plan.model import AllowedContacts, MotionSegment, TaskMotionPlan
 from tmkit.scene.config import Configuration
 from tmkit.scene.frame import Frame, Joint, JointKind, Limits
 from tmkit.scene.geometry import Box, Cone, Cylinder, Geometry, Grid, Mesh, Shape, Sphere
@@ -34,8 +34,8 @@ from tmkit.scene.graph import SceneGraph, SceneMetadata
 from tmkit.scene.transforms import from_translation_quaternion
 from tmkit.tmp import Outcome, Progress, TmpStatistics
 from tmkit_interfaces.action import Plan
+from tmkit_interfaces.msg import AllowedCollision, PlanSegment, PlanStatistics, PlanStep
 from tmkit_interfaces.msg import Geometry as GeometryMsg
-from tmkit_interfaces.msg import PlanSegment, PlanStatistics, PlanStep
 from tmkit_interfaces.msg import TaskMotionPlan as TaskMotionPlanMsg
 
 R = Plan.Result
@@ -228,6 +228,18 @@ def plan_msg(plan: TaskMotionPlan, header: Header, domain: str, revision: int) -
             if isinstance(segment, MotionSegment):
                 segments.append(
                     PlanSegment(kind=PlanSegment.MOTION, trajectory=trajectory_of(segment))
+                )
+            elif isinstance(segment, AllowedContacts):
+                segments.append(
+                    PlanSegment(
+                        kind=PlanSegment.CONTACTS,
+                        allow_contacts=[
+                            AllowedCollision(frame_a=a, frame_b=b) for a, b in segment.allow
+                        ],
+                        end_contacts=[
+                            AllowedCollision(frame_a=a, frame_b=b) for a, b in segment.end
+                        ],
+                    )
                 )
             else:
                 segments.append(

@@ -8,11 +8,12 @@ Parameters:
   ``publish_rate`` (double, default 30): Hz of /tf for joints and movable objects.
   ``movable_type`` (string, default ``moveable``): geometry of this type makes its frame
       movable (on /tf, since grasps reparent it); reparented frames become movable too.
-  ``state_file`` (string, default empty: none): where the scene revision and the frames
-      moved since load are kept (:mod:`tmkit.scene.state_file`), rewritten atomically on
-      every reparent and reset before it is answered. A node started again in the same
-      launch (the launcher's ``TMKIT_LAUNCH_ID``) with the same ``scene_files`` restores
-      it, so a killed and restarted scene node keeps its revision and its grasps; a new
+  ``state_file`` (string, default empty: none): where the scene revision, the frames
+      moved since load and the changes of the allowed contacts are kept
+      (:mod:`tmkit.scene.state_file`), rewritten atomically on every change and reset
+      before it is answered. A node started again in the same launch (the launcher's
+      ``TMKIT_LAUNCH_ID``) with the same ``scene_files`` restores it, so a killed and
+      restarted scene node keeps its revision, its grasps and their contacts; a new
       launch starts from the loaded scene. A state file that cannot be written at start
       is a clear exit (2); a reparent whose state cannot be written is refused.
 
@@ -21,8 +22,10 @@ frames that are not movable, transient local), /tf (joints from /joint_states, a
 movable frames), /scene/graph (tmkit_interfaces/SceneGraph, transient local, with its
 revision), /scene/reparent (tmkit_interfaces/ReparentEvent) and /scene/markers
 (visualization_msgs/MarkerArray, transient local). Serves /scene/get_scene,
-/scene/apply_reparent and /scene/reset. The scene core does the work; requests it
-refuses are answered with a reason, never a crash.
+/scene/apply_reparent, /scene/change_contacts (the allowed contacts an executed plan
+changes: a grasp's finger contacts, so a plan made from the live scene holding an
+object does not start "in collision" with the fingers) and /scene/reset. The scene
+core does the work; requests it refuses are answered with a reason, never a crash.
 """
 
 from __future__ import annotations
@@ -43,11 +46,12 @@ from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from tmkit.errors import TmkitError
+from tmkit.plan.model import AllowedContacts
 from tmkit.scene import SceneGraph
 from tmkit.scene.state_file import read_state, restore_scene, scene_state, write_state
 from tmkit_interfaces.msg import ReparentEvent
 from tmkit_interfaces.msg import SceneGraph as SceneGraphMsg
-from tmkit_interfaces.srv import ApplyReparent, GetScene, ResetScene
+from tmkit_interfaces.srv import ApplyReparent, ChangeContacts, GetScene, ResetScene
 from tmkit_scene.convert import markers_msg, reparent_msg, scene_msg, transforms_msg
 
 EXIT_OK = 0
@@ -116,6 +120,7 @@ class SceneNode(Node):
         self.create_subscription(JointState, "/joint_states", self.on_joint_states, 10)
         self.create_service(GetScene, "/scene/get_scene", self.on_get_scene)
         self.create_service(ApplyReparent, "/scene/apply_reparent", self.on_apply_reparent)
+        self.create_service(ChangeContacts, "/scene/change_contacts", self.on_change_contacts)
         self.create_service(ResetScene, "/scene/reset", self.on_reset)
         self.description_pub.publish(String(data=self.graph.metadata.robot_description))
         self.publish_scene()
@@ -237,6 +242,49 @@ class SceneNode(Node):
         self.get_logger().info(
             f"reparented {request.frame}: {old_parent} -> {new_parent} (revision {self.revision})"
         )
+        return response
+
+    def on_change_contacts(
+        self, request: ChangeContacts.Request, response: ChangeContacts.Response
+    ) -> ChangeContacts.Response:
+        response.revision = self.revision
+        if request.expected_revision and request.expected_revision != self.revision:
+            response.success = False
+            response.reason = (
+                f"stale revision: the scene is at revision {self.revision}, "
+                f"the request expected {request.expected_revision}"
+            )
+            return response
+        try:
+            change = AllowedContacts(
+                tuple((str(c.frame_a), str(c.frame_b)) for c in request.allow),
+                tuple((str(c.frame_a), str(c.frame_b)) for c in request.end),
+            )
+            graph = self.graph.with_allowed_collisions(
+                change.applied_to(self.graph.allowed_collisions)
+            )
+        except TmkitError as error:
+            response.success = False
+            response.reason = str(error)
+            self.get_logger().warning(f"change of contacts refused: {error.message}")
+            return response
+        if graph is self.graph:
+            response.success = True
+            return response
+        try:
+            self.persist(graph, self.revision + 1)
+        except TmkitError as error:
+            response.success = False
+            response.reason = f"change of contacts not made: {error}"
+            self.get_logger().error(response.reason)
+            return response
+        self.graph = graph
+        self.revision += 1
+        self.graph_pub.publish(scene_msg(graph, self.revision, self.stamp(), self.root_frame))
+        response.success = True
+        response.revision = self.revision
+        shown = [f"+{a}/{b}" for a, b in change.allow] + [f"-{a}/{b}" for a, b in change.end]
+        self.get_logger().info(f"allowed contacts {' '.join(shown)} (revision {self.revision})")
         return response
 
     def on_reset(

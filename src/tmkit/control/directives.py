@@ -1,6 +1,7 @@
 """What plan execution exchanges with the node that drives it: its settings, what it
 needs to know of the world (:class:`Sensing`), and what it asks the node to do
-(:data:`Directive`: run a segment, call a reparent, stop, finish), with its progress.
+(:data:`Directive`: run a segment, call a reparent or a change of the allowed contacts,
+stop, finish), with its progress.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy.typing as npt
 
 from tmkit.control.codes import ResultCode
 from tmkit.control.segment import Segment
+from tmkit.plan.model import AllowedContacts
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -70,6 +72,13 @@ class CallReparent:
 
 
 @dataclass(frozen=True)
+class CallContacts:
+    """Tell the live scene the plan's change of the allowed contacts."""
+
+    change: AllowedContacts
+
+
+@dataclass(frozen=True)
 class StopMotion:
     pass
 
@@ -80,7 +89,7 @@ class Finish:
     message: str
 
 
-Directive = RunSegment | CallReparent | StopMotion | Finish
+Directive = RunSegment | CallReparent | CallContacts | StopMotion | Finish
 
 
 class Phase(enum.Enum):
@@ -89,6 +98,7 @@ class Phase(enum.Enum):
     FINGERS = "fingers"
     SETTLING = "settling"
     REPARENTING = "reparenting"
+    CONTACTS = "contacts"  # waiting for the scene to take a change of the allowed contacts
     CHECKING = "checking"
     STOPPING = "stopping"
     DONE = "done"

@@ -16,7 +16,11 @@ Per item:
 - a release opens the fingers, waits until they rest, and asks for the reparent;
 - the motion right after a grasp or release keeps the offset the correction built up
   (the hand is still at the object); later motions take it back to the plan's path;
-- a plain reparent only asks for it.
+- a plain reparent only asks for it, and so does a change of the allowed contacts
+  (the live scene then allows what the plan did at that point, so a plan made from it
+  after a stop starts from a scene that holds the grasp's finger contacts);
+  such a change does not separate an approach from its grasp or a release from the
+  motion after it.
 
 While an object is held it must stay in the hand (``drop_tolerance``). Any failure
 ends the run with a result code (the controller decelerates and holds on its own for
@@ -40,6 +44,7 @@ from tmkit.control.controller import (
     SegmentState,
 )
 from tmkit.control.directives import (
+    CallContacts,
     CallReparent,
     Directive,
     ExecutionSettings,
@@ -52,7 +57,15 @@ from tmkit.control.directives import (
 )
 from tmkit.control.joints import JointSet
 from tmkit.control.motion import Motion
-from tmkit.control.program import ApproachKind, MotionItem, Program, ReparentItem, ReparentKind
+from tmkit.control.program import (
+    ApproachKind,
+    ContactsItem,
+    Item,
+    MotionItem,
+    Program,
+    ReparentItem,
+    ReparentKind,
+)
 from tmkit.control.segment import OffsetMode, Segment, WorkspaceTask
 from tmkit.scene.transforms import inverse
 
@@ -93,6 +106,7 @@ class PlanExecution:
 
     # ------------------------------------------------------------ inputs
     def reparent_answered(self, success: bool, reason: str) -> None:
+        """The scene's answer to the last reparent or change of contacts asked for."""
         self._reply = (success, reason)
 
     def progress(self) -> Progress:
@@ -136,9 +150,11 @@ class PlanExecution:
             return self._watch_segment(now, status, sensing)
         if isinstance(item, ReparentItem):
             return self._reparent_phase(now, item, sensing)
+        if isinstance(item, ContactsItem):
+            return self._contacts_phase(now, sensing)
         return []
 
-    def _item(self) -> MotionItem | ReparentItem | None:
+    def _item(self) -> Item | None:
         items = self.program.items
         return items[self._index] if 0 <= self._index < len(items) else None
 
@@ -159,6 +175,9 @@ class PlanExecution:
         self._since, self._resting_since, self._reply = now, None, None
         if isinstance(item, MotionItem):
             return self._start_motion(item, sensing)
+        if isinstance(item, ContactsItem):
+            self.phase = Phase.CONTACTS
+            return [CallContacts(item.change)]
         if item.finger_motion is not None:
             self.phase = Phase.FINGERS
             task = self._task
@@ -199,7 +218,10 @@ class PlanExecution:
             self._task = WorkspaceTask(approach.gripper, C_left, C_right, s.correction_ramp)
         # Right after a grasp or release the hand is still at the object: keep the
         # correction's offset there; later motions take it back to the plan.
-        previous = self.program.items[self._index - 1] if self._index > 0 else None
+        items, k = self.program.items, self._index - 1
+        while k >= 0 and isinstance(items[k], ContactsItem):
+            k -= 1
+        previous = items[k] if k >= 0 else None
         after_gripper = (
             isinstance(previous, ReparentItem) and previous.kind is not ReparentKind.PLAIN
         )
@@ -266,6 +288,24 @@ class PlanExecution:
         if self.phase is Phase.CHECKING:
             return self._check_grasp(now, item, sensing)
         return []
+
+    def _contacts_phase(self, now: float, sensing: Sensing) -> list[Directive]:
+        if self._reply is None:
+            if now - self._since > self.settings.reparent_timeout:
+                return self._fail(
+                    ResultCode.REPARENT_REJECTED,
+                    "the scene did not answer the change of the allowed contacts within "
+                    f"{self.settings.reparent_timeout:g} s",
+                )
+            return []
+        success, reason = self._reply
+        if not success:
+            return self._fail(
+                ResultCode.REPARENT_REJECTED,
+                f"the scene refused the change of the allowed contacts: {reason}",
+            )
+        self.phase = Phase.NEXT
+        return self._next(now, sensing)
 
     def _settle(self, now: float, item: ReparentItem, sensing: Sensing) -> list[Directive]:
         s = self.settings

@@ -1,5 +1,6 @@
 """A task–motion plan as the controller receives it (from the Execute action or a plan
-file): a start configuration and steps of motions and reparents.
+file): a start configuration and steps of motions, reparents and changes of the allowed
+contacts (the plan layer's :class:`~tmkit.plan.model.AllowedContacts`).
 
 These values only hold what was sent (shapes checked, nothing resolved);
 :func:`tmkit.control.program.compile_plan` checks them against the controller and
@@ -16,7 +17,7 @@ import numpy.typing as npt
 
 from tmkit.control.errors import GoalRejectedError
 from tmkit.control.trajectory import TrajectorySpec, trajectory_spec
-from tmkit.plan.model import MotionSegment, Reparent, TaskMotionPlan
+from tmkit.plan.model import AllowedContacts, MotionSegment, Reparent, TaskMotionPlan
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -29,7 +30,7 @@ class ReparentSpec:
     new_parent: str
 
 
-SegmentSpec = TrajectorySpec | ReparentSpec
+SegmentSpec = TrajectorySpec | ReparentSpec | AllowedContacts
 
 
 @dataclass(frozen=True)
@@ -92,6 +93,8 @@ def plan_from_model(plan: TaskMotionPlan) -> PlanSpec:
                 )
             elif isinstance(segment, Reparent):
                 segments.append(ReparentSpec(segment.frame, segment.new_parent))
+            elif isinstance(segment, AllowedContacts):
+                segments.append(segment)
         steps.append(StepSpec(action, tuple(segments)))
     start = plan.start
     return PlanSpec(

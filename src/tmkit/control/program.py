@@ -1,6 +1,7 @@
 """A plan checked against the controller, the scene and the measured state, compiled
-into the items the execution runs: motions (timed, with their workspace tasks) and
-reparents (grasps, releases, or plain moves of a frame).
+into the items the execution runs: motions (timed, with their workspace tasks),
+reparents (grasps, releases, or plain moves of a frame) and changes of the contacts the
+scene allows (which the execution passes on to the live scene).
 
 :func:`compile_plan` rejects (``GoalRejectedError`` with the action's code and a reason
 naming the step, segment, point and joint) a plan that
@@ -9,22 +10,26 @@ naming the step, segment, point and joint) a plan that
   (``INVALID_JOINTS``);
 - holds a value that is not finite, a point outside the position limits, times that
   do not increase, a motion faster than the velocity limits, a motion that does not
-  start where the plan is at that point, or a reparent of an unknown or moving frame
-  (``INVALID_GOAL``);
+  start where the plan is at that point, a reparent of an unknown or moving frame, or
+  a contact of an unknown frame (``INVALID_GOAL``);
 - starts farther than ``start_tolerance`` from the measured state
   (``START_TOLERANCE_VIOLATED``).
 
 It follows the plan's scene through its reparents (using the plan's own
 configuration at each one) to know, for each grasp, where the plan assumes the object
 and how the gripper should hold it, and for each release, where the object should
-land. The motion just before a grasp (in the same step) gets a *grasp approach* task,
-the one just before a release a *place approach* task: the node fills in their
-corrections from measured object poses.
+land. A release of an object the plan starts holding (a plan made while the robot held it)
+is a release by the gripper that holds it. A gripper whose first use in the plan is a
+grasp is opened first when it is not open (an opening motion before the first item).
+The motion just before a grasp (in the same step) gets a *grasp approach* task,
+the one just before a release a *place approach* task (changes of the contacts in
+between do not count): the node fills in their corrections from measured object poses.
 """
 
 from __future__ import annotations
 
 import enum
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -38,6 +43,7 @@ from tmkit.control.motion import Interpolation, Motion, Timing, build_motion
 from tmkit.control.plan_input import PlanSpec, ReparentSpec, describe
 from tmkit.control.trajectory import trajectory_spec
 from tmkit.errors import TmkitError, one_of
+from tmkit.plan.model import AllowedContacts
 from tmkit.scene.config import Configuration
 from tmkit.scene.graph import SceneGraph
 from tmkit.scene.transforms import inverse
@@ -96,7 +102,26 @@ class ReparentItem:
     T_world_object: FloatArray | None = None
 
 
-Item = MotionItem | ReparentItem
+@dataclass(frozen=True)
+class ContactsItem:
+    """A change of the contacts the scene allows, for the live scene."""
+
+    step: int
+    segment: int
+    action: str
+    change: AllowedContacts
+
+
+Item = MotionItem | ReparentItem | ContactsItem
+
+
+def last_motion(items: Sequence[Item], before: int) -> int | None:
+    """The index of the item before ``before`` that is not a change of contacts, when it
+    is a motion (``None`` otherwise)."""
+    k = before - 1
+    while k >= 0 and isinstance(items[k], ContactsItem):
+        k -= 1
+    return k if k >= 0 and isinstance(items[k], MotionItem) else None
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,6 +130,10 @@ class Program:
     step_count: int
     actions: tuple[str, ...]
     final: FloatArray  # the joint-set configuration the plan ends at
+
+
+#: Fingers this fraction of their travel from open count as open.
+OPEN_TOLERANCE = 0.05
 
 
 @dataclass(frozen=True)
@@ -123,6 +152,58 @@ def compile_plan(
 ) -> Program:
     """The :class:`Program` of ``plan`` (see the module docstring)."""
     settings = settings or CompileSettings()
+    program = _compile(plan, joints, graph, grippers, measured, settings, ())
+    opened = _to_open(program, plan, joints, grippers, measured)
+    if not opened:
+        return program
+    return _compile(plan, joints, graph, grippers, measured, settings, opened)
+
+
+def _to_open(
+    program: Program,
+    plan: PlanSpec,
+    joints: JointSet,
+    grippers: GripperSet,
+    measured: FloatArray,
+) -> tuple[int, ...]:
+    """The grippers to open before the plan: those whose first use in it is a grasp
+    (which expects an open, empty hand) whose fingers are not open, and whose fingers
+    no motion of the plan moves (a stop between closing on an object and the scene's
+    reparent leaves the hand closed on what the scene says is free)."""
+    moved = {
+        int(k)
+        for item in program.items
+        if isinstance(item, MotionItem)
+        for k in item.motion.indices
+    }
+    start = dict(zip(plan.variables, plan.start, strict=True))
+    first: dict[int, ReparentKind] = {}
+    for item in program.items:
+        if isinstance(item, ReparentItem) and item.gripper is not None:
+            first.setdefault(item.gripper, item.kind)
+    opened = []
+    for k, kind in sorted(first.items()):
+        gripper = grippers[k]
+        finger = joints.index_of(gripper.joint)
+        position = start.get(gripper.joint, float(measured[finger]))
+        if (
+            kind is ReparentKind.GRASP
+            and finger not in moved
+            and abs(position - gripper.open_position) > OPEN_TOLERANCE * gripper.travel
+        ):
+            opened.append(k)
+    return tuple(opened)
+
+
+def _compile(
+    plan: PlanSpec,
+    joints: JointSet,
+    graph: SceneGraph,
+    grippers: GripperSet,
+    measured: FloatArray,
+    settings: CompileSettings,
+    opened: tuple[int, ...],
+) -> Program:
     tolerance = settings.start_tolerance
     config = np.array(measured, dtype=np.float64)
     _check_start(plan, joints, graph, config, tolerance)
@@ -142,10 +223,26 @@ def compile_plan(
         for g in grippers.grippers
     ]
     items: list[Item] = []
+    first_action = plan.steps[0].action if plan.steps else ""
+    for k in opened:
+        gripper = grippers[k]
+        what = f"opening the {gripper.end_effector} gripper before the plan"
+        motion = _finger_motion(gripper, joints, config, gripper.open_position, what)
+        config[motion.indices] = motion.end
+        items.append(MotionItem(0, 0, first_action, motion, k))
     held: dict[str, tuple[int, FloatArray]] = {}
     for i, step in enumerate(plan.steps):
         for j, segment in enumerate(step.segments):
             what = describe(i, step.action, j)
+            if isinstance(segment, AllowedContacts):
+                for name in sorted({n for pair in segment.allow + segment.end for n in pair}):
+                    if name not in graph:
+                        raise GoalRejectedError(
+                            f"{what}: a contact of unknown frame '{name}'",
+                            expected=one_of(graph.names()),
+                        )
+                items.append(ContactsItem(i, j, step.action, segment))
+                continue
             if isinstance(segment, ReparentSpec):
                 item, graph = _reparent(
                     i,
@@ -160,10 +257,12 @@ def compile_plan(
                     scene_config(),
                     what,
                 )
-                previous = items[-1] if items else None
+                before = last_motion(items, len(items))
                 approach = _approach(item)
-                if approach is not None and isinstance(previous, MotionItem) and previous.step == i:
-                    items[-1] = replace(previous, approach=approach)
+                if approach is not None and before is not None:
+                    previous = items[before]
+                    if isinstance(previous, MotionItem) and previous.step == i:
+                        items[before] = replace(previous, approach=approach)
                 if item.finger_motion is not None:
                     config[item.finger_motion.indices] = item.finger_motion.end
                 items.append(item)
@@ -259,6 +358,13 @@ def _reparent(
     except TmkitError as error:
         raise GoalRejectedError(f"{what}: {error.message}", expected=error.expected) from error
     grasp_by = grippers.carrying(graph, new_parent)
+    if spec.frame not in held:
+        # an object the plan starts holding (made while the robot held it)
+        carried = grippers.carrying(graph, spec.frame)
+        if carried is not None and carried != grasp_by:
+            ee = grippers[carried].end_effector
+            T_ee_object = inverse(graph.T_world(ee, q)) @ graph.T_world(spec.frame, q)
+            held[spec.frame] = (carried, T_ee_object)
     release_by = held[spec.frame][0] if spec.frame in held else None
     if grasp_by is not None and release_by is None:
         gripper = grippers[grasp_by]

@@ -26,7 +26,7 @@ import numpy.typing as npt
 
 from tmkit.motion.models import ModelCache
 from tmkit.motion.sweep import Sweep, quintic_time
-from tmkit.plan.model import MotionSegment, Reparent, TaskMotionPlan
+from tmkit.plan.model import AllowedContacts, MotionSegment, Reparent, TaskMotionPlan
 from tmkit.scene.config import Configuration
 from tmkit.scene.errors import SceneError
 from tmkit.scene.graph import SceneGraph
@@ -219,6 +219,15 @@ def verify_plan(
                         None,
                         "reparent",
                         f"r {item.frame} {item.new_parent}: " + error.message,
+                    )
+                    return VerificationReport(count, checks, largest, failure)
+                continue
+            if isinstance(item, AllowedContacts):
+                try:
+                    scene = scene.with_allowed_collisions(item.applied_to(scene.allowed_collisions))
+                except SceneError as error:
+                    failure = VerificationFailure(
+                        count, 0, 0.0, None, "contacts", "#@ allowed contacts: " + error.message
                     )
                     return VerificationReport(count, checks, largest, failure)
                 continue

@@ -2,6 +2,7 @@
 
 from tmkit.plan.errors import PlanError
 from tmkit.plan.model import (
+    AllowedContacts,
     MotionSegment,
     PlanHeader,
     PlanStep,
@@ -13,6 +14,7 @@ from tmkit.plan.model import (
 from tmkit.plan.text import format_plan, parse_plan, read_plan, write_plan
 
 __all__ = [
+    "AllowedContacts",
     "MotionSegment",
     "PlanError",
     "PlanHeader",

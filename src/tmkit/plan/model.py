@@ -2,8 +2,10 @@
 
 A plan is a start configuration and a sequence of steps; each step is a task action
 (its text, as in a plan file: ``PICK-UP block_a front_table 0 -1``) refined into
-segments executed in order: motions over some configuration variables, and reparents
-of frames (grasp, release). Values are immutable; waypoint arrays are read-only.
+segments executed in order: motions over some configuration variables, reparents of
+frames (grasp, release), and changes of the contacts the scene allows (a grasp's finger
+contacts, allowed before the approach and ended after the retreat). Values are
+immutable; waypoint arrays are read-only.
 Units: waypoints in rad (revolute) or m (prismatic); times in s.
 """
 
@@ -101,7 +103,55 @@ class Reparent:
     new_parent: str
 
 
-Segment = MotionSegment | Reparent
+Pair = tuple[str, str]
+
+
+def contact_pair(a: str, b: str) -> Pair:
+    """The unordered pair of frames ``a`` and ``b``, as ``(first, second)`` in name order."""
+    return (a, b) if a <= b else (b, a)
+
+
+@dataclass(frozen=True)
+class AllowedContacts:
+    """From here on, the scene allows the pairs of frames ``allow`` to touch and no longer
+    allows ``end`` (each an unordered pair in name order; the tuples sorted, disjoint).
+
+    The original TMKit's plans had no such statement: a plan file writes it as a ``#@``
+    line, which the original reads as a comment.
+    """
+
+    allow: tuple[Pair, ...] = ()
+    end: tuple[Pair, ...] = ()
+
+    def __post_init__(self) -> None:
+        allow = tuple(sorted({contact_pair(a, b) for a, b in self.allow}))
+        end = tuple(sorted({contact_pair(a, b) for a, b in self.end}))
+        for a, b in allow + end:
+            if not a or not b or a == b:
+                raise PlanError(f"a contact pair needs two different frames, got ({a!r}, {b!r})")
+        both = set(allow) & set(end)
+        if both:
+            a, b = min(both)
+            raise PlanError(f"the contact of '{a}' and '{b}' is both allowed and ended")
+        object.__setattr__(self, "allow", allow)
+        object.__setattr__(self, "end", end)
+
+    @property
+    def empty(self) -> bool:
+        return not self.allow and not self.end
+
+    def then(self, later: AllowedContacts) -> AllowedContacts:
+        """The one change that has the effect of this change followed by ``later``."""
+        allow = (set(self.allow) | set(later.allow)) - set(later.end)
+        end = (set(self.end) - set(later.allow)) | set(later.end)
+        return AllowedContacts(tuple(allow), tuple(end))
+
+    def applied_to(self, allowed: frozenset[Pair]) -> frozenset[Pair]:
+        """The allowed pairs ``allowed`` after this change."""
+        return (allowed | frozenset(self.allow)) - frozenset(self.end)
+
+
+Segment = MotionSegment | Reparent | AllowedContacts
 
 
 @dataclass(frozen=True)
@@ -179,3 +229,8 @@ class TaskMotionPlan:
 
     def reparents(self) -> tuple[Reparent, ...]:
         return tuple(s for step in self.steps for s in step.segments if isinstance(s, Reparent))
+
+    def contact_changes(self) -> tuple[AllowedContacts, ...]:
+        return tuple(
+            s for step in self.steps for s in step.segments if isinstance(s, AllowedContacts)
+        )

@@ -4,6 +4,11 @@
 - ``m VAR...`` starts a motion over the named configuration variables; one or more
   ``p V...`` lines (values in the order of the ``m``) follow it;
 - ``r FRAME NEW_PARENT`` reparents FRAME under NEW_PARENT keeping its absolute pose;
+- ``#@ allow FRAME FRAME`` and ``#@ end FRAME FRAME`` (this project's, one pair a line;
+  consecutive lines make one change): from here on the scene allows the two frames to
+  touch, or no longer does (a grasp's finger contacts). The original TMKit had no such
+  statement and reads these lines as comments, so its plans and ours stay readable by
+  both;
 - ``#`` starts a comment anywhere on a line. Header comments ``# Semantics:``,
   ``# Task Domain:``, ``# Start Scene:`` and ``# Goal Scene:`` (before the first
   statement) record the inputs; each names one file.
@@ -29,6 +34,7 @@ from tmkit import __version__
 from tmkit.errors import SourceLocation, location_in_text, one_of
 from tmkit.plan.errors import PlanError
 from tmkit.plan.model import (
+    AllowedContacts,
     MotionSegment,
     PlanHeader,
     PlanStep,
@@ -39,6 +45,9 @@ from tmkit.plan.model import (
 )
 
 STATEMENTS = ("a", "m", "p", "r")
+#: The prefix of this project's statements that the original reads as comments.
+EXTENSION = "#@"
+CONTACT_WORDS = ("allow", "end")
 HEADER_KEYS = {
     "semantics": "semantics",
     "task domain": "task_domain",
@@ -59,6 +68,16 @@ _WORD = re.compile(r"\S+")  # \S: what str.isspace() calls not whitespace
 
 
 def _tokenize(number: int, raw: str) -> _Line:
+    indent = len(raw) - len(raw.lstrip())
+    if raw.startswith(EXTENSION, indent):
+        offset = indent + len(EXTENSION)
+        words = list(_WORD.finditer(raw[offset:].split("#", 1)[0]))
+        return _Line(
+            number,
+            raw,
+            (EXTENSION, *(w.group() for w in words)),
+            (indent + 1, *(offset + w.start() + 1 for w in words)),
+        )
     code = raw.split("#", 1)[0]
     words = list(_WORD.finditer(code))  # a regular expression: long lines stay cheap
     return _Line(number, raw, tuple(w.group() for w in words), tuple(w.start() + 1 for w in words))
@@ -149,9 +168,15 @@ class _Parser:
                     )
                 segments.append(Reparent(line.tokens[1], line.tokens[2]))
                 i += 1
+            elif keyword == EXTENSION:
+                contacts, i = self._contacts(lines, i)
+                segments.append(contacts)
             else:
                 raise self.error(
-                    line, f"unknown statement '{keyword}'", expected=one_of(STATEMENTS)
+                    line,
+                    f"unknown statement '{keyword}'",
+                    expected=one_of(STATEMENTS)
+                    + f", or a '{EXTENSION} allow|end FRAME FRAME' line",
                 )
         if action is not None or segments:
             steps.append(PlanStep(action, tuple(segments)))
@@ -176,6 +201,37 @@ class _Parser:
         if not rows:
             raise self.error(head, "a motion has no waypoints", expected="'p V...' lines after it")
         return MotionSegment(tuple(variables), np.array(rows, dtype=np.float64)), i
+
+    def _contacts(self, lines: list[_Line], i: int) -> tuple[AllowedContacts, int]:
+        """The change of allowed contacts of the ``#@`` lines from ``lines[i]`` on."""
+        allow: list[tuple[str, str]] = []
+        end: list[tuple[str, str]] = []
+        first = i
+        while i < len(lines) and lines[i].tokens[0] == EXTENSION:
+            line = lines[i]
+            expected = "'#@ allow FRAME FRAME' or '#@ end FRAME FRAME'"
+            if len(line.tokens) < 2 or line.tokens[1] not in CONTACT_WORDS:
+                raise self.error(
+                    line, "a '#@' line is not a contact statement", token=1, expected=expected
+                )
+            if len(line.tokens) != 4:
+                raise self.error(
+                    line,
+                    f"'{line.tokens[1]}' takes 2 frame names, got {len(line.tokens) - 2}",
+                    token=min(4, len(line.tokens) - 1),
+                    expected=expected,
+                )
+            a, b = line.tokens[2], line.tokens[3]
+            if a == b:
+                raise self.error(line, f"a contact of '{a}' with itself", token=3)
+            (allow if line.tokens[1] == "allow" else end).append((a, b))
+            i += 1
+        try:
+            return AllowedContacts(tuple(allow), tuple(end)), i
+        except PlanError as error:
+            raise self.error(
+                lines[first], error.message, expected="each pair allowed or ended"
+            ) from None
 
     def _waypoint(self, line: _Line, count: int) -> list[float]:
         values = line.tokens[1:]
@@ -253,6 +309,9 @@ def format_plan(plan: TaskMotionPlan) -> str:
         for segment in step.segments:
             if isinstance(segment, MotionSegment):
                 lines += _motion_lines(segment)
+            elif isinstance(segment, AllowedContacts):
+                lines += [f"{EXTENSION} allow {a} {b}" for a, b in segment.allow]
+                lines += [f"{EXTENSION} end {a} {b}" for a, b in segment.end]
             else:
                 lines.append(f"r {segment.frame} {segment.new_parent}")
     return "\n".join(lines) + "\n"

@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tmkit.errors import TmkitError, one_of
-from tmkit.plan.model import MotionSegment, PlanStep, Reparent, TaskMotionPlan
+from tmkit.plan.model import AllowedContacts, MotionSegment, PlanStep, Reparent, TaskMotionPlan
 from tmkit.render.errors import RenderError
 from tmkit.render.plan_statements import PlanStatements
 from tmkit.render.timeline import KeyFrame, KeyKind, Timeline
@@ -125,6 +125,8 @@ class _Replay:
                 if isinstance(segment, MotionSegment):
                     t, q = self.motion(graph, t, q, segment)
                     self.motions += 1
+                elif isinstance(segment, AllowedContacts):
+                    continue  # allowed contacts change nothing that is drawn
                 else:
                     graph = self.reparent(graph, t, q, segment, step, number)
                     self.reparents += 1

@@ -343,6 +343,21 @@ class SceneGraph:
             keep_order=True,
         )
 
+    def with_allowed_collisions(self, allowed: Iterable[tuple[str, str]]) -> SceneGraph:
+        """A graph whose allowed pairs are exactly ``allowed`` (each unordered)."""
+        pairs = frozenset(_pair(a, b) for a, b in allowed)
+        if pairs == self._allowed:
+            return self
+        for name in sorted({n for pair in pairs - self._allowed for n in pair}):
+            if name not in self._frames:
+                raise SceneError(
+                    f"cannot allow collisions of unknown frame '{name}'",
+                    expected=one_of(self._frames),
+                )
+        return self._derive(
+            self._frames, self._children, allowed=pairs, keep_variables=True, keep_order=True
+        )
+
     def with_metadata(self, metadata: SceneMetadata) -> SceneGraph:
         return self._derive(
             self._frames, self._children, metadata=metadata, keep_variables=True, keep_order=True

@@ -1,11 +1,14 @@
-"""The scene node's persisted state: the scene revision and the frames moved since load.
+"""The scene node's persisted state: the scene revision, the frames moved since load and
+the changes of the allowed contacts.
 
 The scene node holds a loaded scene and changes it only by reparenting fixed frames
-(grasps, releases) and by resets. :func:`scene_state` reduces the current graph to
-what differs from the loaded one: each fixed frame whose parent or ``T_parent_frame``
-changed, in the current graph's order (parents first). :func:`restore_scene` applies
-such a state to a freshly loaded graph; in that order no intermediate graph can have a
-cycle (a frame's new parent and all its ancestors are already at their final place).
+(grasps, releases), by changing the allowed contacts (a grasp's finger contacts, as the
+plan being executed says) and by resets. :func:`scene_state` reduces the current graph
+to what differs from the loaded one: each fixed frame whose parent or ``T_parent_frame``
+changed, in the current graph's order (parents first), and the allowed pairs added and
+removed. :func:`restore_scene` applies such a state to a freshly loaded graph; in that
+order no intermediate graph can have a cycle (a frame's new parent and all its
+ancestors are already at their final place).
 
 A state file is JSON, written atomically (a temporary file in the same directory,
 fsync, ``os.replace``), so a node killed at any instant leaves either the previous
@@ -14,7 +17,10 @@ state or the new one, never half of either::
     {"format": "tmkit-scene-state", "version": 1, "revision": 7,
      "sources": ["config/scenes/baxter/baxter-blocks.robray"], "session": "...",
      "moved": [{"frame": "block_a", "parent": "end_effector_grasp",
-                "T_parent_frame": [16 numbers, row-major, m]}]}
+                "T_parent_frame": [16 numbers, row-major, m]}],
+     "allowed": [["block_a", "r_gripper_l_finger_tip"]], "ended": []}
+
+(``allowed`` and ``ended`` may be missing: none.)
 
 ``sources`` are the scene files the state belongs to and ``session`` the launch it was
 written in: a node loads a state only for the same sources and the same session (a new
@@ -59,6 +65,8 @@ class SceneState:
     sources: tuple[str, ...]
     session: str
     moved: tuple[MovedFrame, ...] = ()
+    allowed: tuple[tuple[str, str], ...] = ()  # pairs allowed beyond the loaded scene's
+    ended: tuple[tuple[str, str], ...] = ()  # pairs of the loaded scene no longer allowed
 
 
 def scene_state(
@@ -75,7 +83,9 @@ def scene_state(
         ):
             values = tuple(float(v) for v in np.asarray(frame.T_parent_frame).ravel())
             moved.append(MovedFrame(name, frame.parent, values))
-    return SceneState(revision, tuple(sources), session, tuple(moved))
+    allowed = tuple(sorted(current.allowed_collisions - loaded.allowed_collisions))
+    ended = tuple(sorted(loaded.allowed_collisions - current.allowed_collisions))
+    return SceneState(revision, tuple(sources), session, tuple(moved), allowed, ended)
 
 
 def restore_scene(loaded: SceneGraph, state: SceneState, origin: str = "the state") -> SceneGraph:
@@ -96,7 +106,12 @@ def restore_scene(loaded: SceneGraph, state: SceneState, origin: str = "the stat
         graph.require(moved.parent, f"parent of '{moved.frame}' in {origin}")
         T = np.array(moved.T_parent_frame, dtype=np.float64).reshape(4, 4)
         graph = graph.replace(frame.moved(moved.parent, T))
-    return graph
+    for a, b in state.allowed:
+        for name in (a, b):
+            graph.require(name, f"frame of an allowed contact in {origin}")
+    return graph.with_allowed_collisions(
+        (graph.allowed_collisions | set(state.allowed)) - set(state.ended)
+    )
 
 
 def write_state(path: str | Path, state: SceneState) -> None:
@@ -112,6 +127,8 @@ def write_state(path: str | Path, state: SceneState) -> None:
             {"frame": m.frame, "parent": m.parent, "T_parent_frame": list(m.T_parent_frame)}
             for m in state.moved
         ],
+        "allowed": [list(pair) for pair in state.allowed],
+        "ended": [list(pair) for pair in state.ended],
     }
     content = (json.dumps(document, indent=1) + "\n").encode()
     write_atomically(
@@ -167,7 +184,37 @@ def _state_of(document: Any, file: str) -> SceneState:
         raise SceneError(f"session is {session!r}", location=where, expected="a string")
     if not isinstance(moved, list):
         raise SceneError(f"moved is {moved!r}", location=where, expected="a list")
-    return SceneState(revision, tuple(sources), session, tuple(_moved(m, where) for m in moved))
+    return SceneState(
+        revision,
+        tuple(sources),
+        session,
+        tuple(_moved(m, where) for m in moved),
+        _pairs(document.get("allowed", []), "allowed", where),
+        _pairs(document.get("ended", []), "ended", where),
+    )
+
+
+def _pairs(entries: Any, key: str, where: SourceLocation) -> tuple[tuple[str, str], ...]:
+    pairs = []
+    good = isinstance(entries, list)
+    for entry in entries if good else ():
+        if not (
+            isinstance(entry, list)
+            and len(entry) == 2
+            and all(isinstance(n, str) and n for n in entry)
+            and entry[0] != entry[1]
+        ):
+            good = False
+            break
+        a, b = entry
+        pairs.append((a, b) if a <= b else (b, a))
+    if not good:
+        raise SceneError(
+            f"{key} is {entries!r}",
+            location=where,
+            expected="a list of pairs of two different frame names",
+        )
+    return tuple(sorted(set(pairs)))
 
 
 def _moved(entry: Any, where: SourceLocation) -> MovedFrame:

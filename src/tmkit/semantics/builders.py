@@ -28,7 +28,7 @@ import numpy.typing as npt
 
 from tmkit.errors import TmkitError
 from tmkit.motion import MotionResult, PoseGoal
-from tmkit.plan.model import Reparent
+from tmkit.plan.model import AllowedContacts, Reparent, contact_pair
 from tmkit.scene.config import Configuration
 from tmkit.scene.graph import SceneGraph
 from tmkit.semantics.context import RefinementContext
@@ -160,47 +160,32 @@ def _check_frames(scene: SceneGraph, names: Iterable[str], what: str) -> None:
 
 def allow_touch(prev: Fragment, frame: str, links: Arm | Iterable[str]) -> Fragment:
     """``frame`` may touch ``links`` (an arm's touch links) from now on: the contacts of
-    a grasp. The allowed pairs are part of the scene graph; plan verification checks
-    each motion with the pairs allowed when it was planned."""
+    a grasp. The allowed pairs are part of the scene graph, and the change is a segment
+    of the plan (execution tells the live scene); plan verification checks each motion
+    with the pairs allowed when it was planned."""
     names = _links(links)
     scene = prev.final_scene
     _check_frames(scene, (frame, *names), "allow_touch")
-    for link in names:
-        scene = scene.allow_collision(frame, link)
-    return prev.with_scene(scene)
+    new = tuple(
+        p for p in (contact_pair(frame, n) for n in names) if p not in scene.allowed_collisions
+    )
+    return prev.then_contacts(AllowedContacts(allow=new))
 
 
 def end_touch(prev: Fragment, frame: str, links: Arm | Iterable[str]) -> Fragment:
     """The contacts allowed by :func:`allow_touch` end (after a release and retreat)."""
-    names = set(_links(links))
+    names = _links(links)
     scene = prev.final_scene
     _check_frames(scene, (frame, *names), "end_touch")
-    return prev.with_scene(without_allowed(scene, {_pair(frame, n) for n in names}))
-
-
-def _pair(a: str, b: str) -> tuple[str, str]:
-    return (a, b) if a <= b else (b, a)
-
-
-def without_allowed(scene: SceneGraph, pairs: set[tuple[str, str]]) -> SceneGraph:
-    """``scene`` with the allowed-collision ``pairs`` (each as (a, b), a <= b) removed."""
-    kept = scene.allowed_collisions - pairs
-    if kept == scene.allowed_collisions:
-        return scene
-    return SceneGraph.from_frames(
-        scene.frames(), root=scene.root, allowed=kept, metadata=scene.metadata
+    ended = tuple(
+        p for p in (contact_pair(frame, n) for n in names) if p in scene.allowed_collisions
     )
+    return prev.then_contacts(AllowedContacts(end=ended))
 
 
 def with_allowed(scene: SceneGraph, allowed: frozenset[tuple[str, str]]) -> SceneGraph:
     """``scene`` with exactly the allowed-collision pairs ``allowed``."""
-    extra = allowed - scene.allowed_collisions
-    missing = scene.allowed_collisions - allowed
-    if missing:
-        scene = without_allowed(scene, set(missing))
-    for a, b in sorted(extra):
-        scene = scene.allow_collision(a, b)
-    return scene
+    return scene.with_allowed_collisions(allowed)
 
 
 def fail(message: str, colliding_frames: Iterable[tuple[str, str]] = ()) -> RefinementError:

@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
-from tmkit.plan.model import MotionSegment, Reparent, Segment
+from tmkit.plan.model import AllowedContacts, MotionSegment, Reparent, Segment
 from tmkit.scene.config import Configuration
 from tmkit.scene.graph import SceneGraph
 
@@ -88,6 +88,26 @@ class Fragment:
         """This fragment followed by a reparent that gives ``final_scene``."""
         record = SegmentRecord(reparent, self.final_scene, self.final_config)
         return replace(self, final_scene=final_scene, records=(*self.records, record))
+
+    def then_contacts(self, change: AllowedContacts) -> Fragment:
+        """This fragment followed by a change of the allowed contacts (kept as a segment,
+        so that execution tells the live scene; merged into a change right before it)."""
+        if change.empty:
+            return self
+        scene = self.final_scene.with_allowed_collisions(
+            change.applied_to(self.final_scene.allowed_collisions)
+        )
+        records = self.records
+        if records and isinstance(records[-1].segment, AllowedContacts):
+            merged = records[-1].segment.then(change)
+            records = records[:-1]
+            if merged.empty:
+                return replace(self, final_scene=scene, records=records)
+            change = merged
+            record = SegmentRecord(change, self.records[-1].scene, self.records[-1].config)
+        else:
+            record = SegmentRecord(change, self.final_scene, self.final_config)
+        return replace(self, final_scene=scene, records=(*records, record))
 
     def with_scene(self, final_scene: SceneGraph) -> Fragment:
         """This fragment ending in ``final_scene`` instead (a change that is not a plan

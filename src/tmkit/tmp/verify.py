@@ -30,7 +30,7 @@ from tmkit.errors import TmkitError
 from tmkit.motion import CancelToken, MotionCancelledError, verify_segment
 from tmkit.motion.models import ModelCache
 from tmkit.motion.verify import JOIN_TOLERANCE
-from tmkit.plan.model import MotionSegment, Reparent
+from tmkit.plan.model import AllowedContacts, MotionSegment, Reparent
 from tmkit.scene.config import Configuration
 from tmkit.scene.graph import SceneGraph
 from tmkit.semantics.builders import with_allowed
@@ -102,6 +102,8 @@ def verify_refined(
                         False, f"{step.operator}: reparent: {error.message}", report, index
                     )
                 continue
+            if isinstance(segment, AllowedContacts):
+                continue  # each motion is checked with the pairs of its own record
             problem_text = _check_motion(scene, config, record.scene, segment)
             if problem_text is not None:
                 return PlanVerification(False, f"{step.operator}: {problem_text}", report, index)
