@@ -28,7 +28,7 @@ import math
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -311,7 +311,8 @@ def test_a_planner_killed_while_planning_is_detected_and_restarted(
 def test_a_killed_scene_node_restarts_with_its_revision_and_reparents(
     graph: LaunchedGraph, client: GraphClient
 ) -> None:
-    from tmkit_interfaces.srv import ApplyReparent, GetScene, ResetScene
+    from tmkit_interfaces.msg import AllowedCollision
+    from tmkit_interfaces.srv import ApplyReparent, ChangeContacts, GetScene, ResetScene
 
     before = client.call(client.get_scene, GetScene.Request()).scene
     answer = client.call(
@@ -321,8 +322,16 @@ def test_a_killed_scene_node_restarts_with_its_revision_and_reparents(
         ),
     )
     assert answer.success, answer.reason
-    revision = answer.revision
-    assert revision == before.revision + 1
+    touch = client.call(
+        client.change_contacts,
+        ChangeContacts.Request(
+            allow=[AllowedCollision(frame_a="block_f", frame_b="r_gripper_l_finger_tip")],
+            expected_revision=answer.revision,
+        ),
+    )
+    assert touch.success, touch.reason
+    revision = touch.revision
+    assert revision == before.revision + 2
     ups = graph.ups("scene")
     _, killed = graph.kill("scene")
     graph.wait_err(r"\[launch\] scene: died \(killed by SIGKILL\)", 10.0)
@@ -334,6 +343,8 @@ def test_a_killed_scene_node_restarts_with_its_revision_and_reparents(
     assert after.revision == revision
     parents = {f.name: f.parent for f in after.frames}
     assert parents["block_f"] in ("", "world")  # the root is written as ""
+    allowed = {tuple(sorted((a.frame_a, a.frame_b))) for a in after.allowed_collisions}
+    assert ("block_f", "r_gripper_l_finger_tip") in allowed  # the contacts survive too
     assert f"restored scene revision {revision}" in graph.log("scene")
     # a client that knew the revision goes on where it was: reparent and reset
     again = client.call(
@@ -476,47 +487,101 @@ def sussman_graph(tmp_path: Path) -> Iterator[tuple[LaunchedGraph, GraphClient, 
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="replanning while an object is held: the live scene has the grasp's reparent but "
-    "not the touches the grasp allowed, so the start is in collision (block-finger); the "
-    "scene node should carry allowed pairs with its revision (issue 8)",
-)
 def test_killing_nodes_while_a_planned_plan_executes(
     sussman_graph: tuple[LaunchedGraph, GraphClient, Joints],
 ) -> None:
-    """The Sussman plan planned and executed; the controller killed mid-execution, then
-    the plan planned again from where the robot is and executed to the end; the scene
-    node killed mid-execution: the execution ends with a reason (its reparent is not
-    answered), the restarted scene has the revision of the last grasp."""
+    """The Sussman plan planned and executed; the controller killed mid-execution while
+    the hand carries a block, then the plan planned again from where the robot is
+    (holding the block, whose finger contacts the live scene kept: its first action puts
+    the block down) and executed; the scene node killed mid-execution: the
+    execution ends, done (the restarted scene answered what came after) or refused (a
+    call fell while it was down); either way the restarted scene is the plan's scene at
+    some point (at its end when done), and a plan from it executes to the goal."""
     from tmkit_interfaces.action import Execute, Plan
+    from tmkit_interfaces.msg import PlanSegment, ReparentEvent
     from tmkit_interfaces.srv import GetScene, ResetScene
 
     graph, client, joints = sussman_graph
     assert client.call(client.reset, ResetScene.Request()).success
     go_neutral(client)
+    events = client.subscribe(ReparentEvent, "/scene/reparent")
+
+    def grasped_after(seen: int) -> Callable[[], bool]:
+        return lambda: any(e.new_parent == "end_effector_grasp" for e in events[seen:])
 
     def plan() -> Any:
         watched = client.watched(client.plan, Plan.Goal(domain="sussman"), "/planner/plan")
         outcome = watched.wait(600.0)
-        assert outcome.ok and outcome.result.error_code == 0, outcome
+        assert outcome.ok and outcome.result.error_code == 0, (
+            outcome.result.error_message if outcome.ok else outcome
+        )
         return outcome.result.plan
+
+    def live() -> Any:
+        return client.call(client.get_scene, GetScene.Request(), timeout=30.0, resend=2.0).scene
+
+    def pairs(collisions: Any) -> frozenset[tuple[str, str]]:
+        return frozenset(tuple(sorted((c.frame_a, c.frame_b))) for c in collisions)  # type: ignore[misc]
+
+    def state(scene: Any) -> tuple[frozenset[tuple[str, str]], frozenset[tuple[str, str]]]:
+        parents = frozenset((f.name, f.parent) for f in scene.frames if f.name.startswith("block"))
+        return parents, pairs(scene.allowed_collisions)
+
+    def planned_states(scene: Any, plan_msg: Any) -> list[Any]:
+        """The scene's state before the plan and after each of its scene changes."""
+        parents = {f.name: f.parent for f in scene.frames if f.name.startswith("block")}
+        allowed = set(pairs(scene.allowed_collisions))
+        states = [(frozenset(parents.items()), frozenset(allowed))]
+        for step in plan_msg.steps:
+            for segment in step.segments:
+                if segment.kind == PlanSegment.REPARENT:
+                    parents[segment.frame] = segment.new_parent
+                elif segment.kind == PlanSegment.CONTACTS:
+                    allowed |= pairs(segment.allow_contacts)
+                    allowed -= pairs(segment.end_contacts)
+                else:
+                    continue
+                states.append((frozenset(parents.items()), frozenset(allowed)))
+        return states
 
     for victim in ("control", "scene"):
         ups = graph.ups(victim)
-        watched = client.watched(client.execute, Execute.Goal(plan=plan()), "/control/execute")
+        before, plan_msg = live(), plan()
+        watched = client.watched(client.execute, Execute.Goal(plan=plan_msg), "/control/execute")
         assert watched.wait_accepted(30.0)
-        client.spin_for(8.0)
+        if victim == "control":
+            # while the hand carries a block the scene knows it holds
+            client.spin_until(grasped_after(len(events)), 120.0, "a grasp")
+            client.spin_for(1.0)
+        else:
+            client.spin_for(8.0)  # whatever the plan is doing then
         _, killed = graph.kill(victim)
         outcome = watched.wait(120.0)
-        figure(f"{victim} killed mid-execution -> client knows", time.monotonic() - killed)
-        if victim == "control":
-            assert not outcome.ok
-        else:
-            assert outcome.ok and outcome.result.error_code != 0
+        figure(f"{victim} killed mid-execution -> execution ended", time.monotonic() - killed)
         graph.wait_restarted(victim, RESTART_S, ups)
-        revision = client.call(
-            client.get_scene, GetScene.Request(), timeout=30.0, resend=2.0
-        ).scene.revision
-        assert revision >= 1
+        states = planned_states(before, plan_msg)
+        if victim == "control":
+            assert not outcome.ok  # the action server died with it
+            assert state(live()) in states
+            held = [f.name for f in live().frames if f.parent == "end_effector_grasp"]
+            assert len(held) == 1, held
+        else:
+            assert outcome.ok, outcome
+            code = outcome.result.error_code
+            assert code in (Execute.Result.SUCCESSFUL, Execute.Result.REPARENT_REJECTED), (
+                f"{code}: {outcome.result.error_string}"
+            )
+            after = state(live())
+            assert after == states[-1] if code == 0 else after in states
+    # resume: from where the robot and the scene are, to the goal. A scene that was down
+    # when a grasp's reparent was asked leaves the block in the closed hand while the
+    # scene says it is free: the next grasp of it is refused (README, known limits).
+    resumed = client.watched(client.execute, Execute.Goal(plan=plan()), "/control/execute")
+    final = resumed.wait(300.0)
+    assert final.ok, final
+    if code == Execute.Result.REPARENT_REJECTED and final.result.error_code:
+        assert final.result.error_code == Execute.Result.GRASP_FAILED
+        assert "from where the plan assumed it" in final.result.error_string
+    else:
+        assert final.result.error_code == 0, final.result.error_string
     assert math.isfinite(joints.right_arm().sum())

@@ -198,7 +198,7 @@ class GraphClient:
         from rclpy.executors import SingleThreadedExecutor
 
         from tmkit_interfaces.action import Execute, Plan
-        from tmkit_interfaces.srv import ApplyReparent, GetScene, ResetScene
+        from tmkit_interfaces.srv import ApplyReparent, ChangeContacts, GetScene, ResetScene
 
         self.node = rclpy.create_node(name, context=context)
         self.executor = SingleThreadedExecutor(context=context)
@@ -210,6 +210,7 @@ class GraphClient:
         )
         self.get_scene = self.node.create_client(GetScene, "/scene/get_scene")
         self.apply_reparent = self.node.create_client(ApplyReparent, "/scene/apply_reparent")
+        self.change_contacts = self.node.create_client(ChangeContacts, "/scene/change_contacts")
         self.reset = self.node.create_client(ResetScene, "/scene/reset")
         self.received: dict[str, list[Any]] = {}
 
