@@ -3,6 +3,8 @@ constraints and their scopes, determinism, cancellation, budgets and limits."""
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
 import threading
@@ -10,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+import z3
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -33,7 +36,7 @@ from tmkit.task.pipeline import load_problem
 from tmkit.task.planner import PlannerOptions
 from tmkit.task.plans import Operator, Plan, PlanResult, PlanStatus
 from tmkit.task.problem_parser import parse_problem
-from tmkit.task.smt_planner import SmtPlanner, SmtSession
+from tmkit.task.smt_planner import SmtPlanner, SmtSession, solver_in
 from tmkit.task.validator import validate
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -345,9 +348,46 @@ def test_cancel_from_another_thread_stops_the_search() -> None:
     assert session.next_plan().status is PlanStatus.CANCELED
 
 
+def _pigeonhole(n: int, context: z3.Context) -> list[z3.BoolRef]:
+    """n pigeons in n - 1 holes: unsat, and hard for a SAT solver (n = 11: seconds)."""
+    p = [[z3.Bool(f"p{i}_{j}", context) for j in range(n - 1)] for i in range(n)]
+    clauses = [z3.Or(*row) for row in p]
+    for j in range(n - 1):
+        for i in range(n):
+            clauses += [z3.Or(z3.Not(p[i][j]), z3.Not(p[k][j])) for k in range(i + 1, n)]
+    return clauses
+
+
+def test_a_sigint_during_a_check_reaches_the_process_not_z3() -> None:
+    """z3 would take SIGINT during a check as its own interrupt (the check ends as
+    'unknown' and the process never learns of the Ctrl-C): ``tmkit plan`` hung so."""
+    seen: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda number, frame: seen.append(number))
+    try:
+        context = z3.Context()
+        solver = solver_in(context, 0)
+        solver.add(*_pigeonhole(11, context))
+        answers: list[z3.CheckSatResult] = []
+        worker = threading.Thread(target=lambda: answers.append(solver.check()))
+        worker.start()
+        time.sleep(0.3)  # inside the check
+        os.kill(os.getpid(), signal.SIGINT)
+        deadline = time.monotonic() + 2.0
+        while not seen and time.monotonic() < deadline:
+            time.sleep(0.01)  # the handler runs in this (the main) thread
+        assert seen == [signal.SIGINT] and worker.is_alive()  # and the check goes on
+        while worker.is_alive():
+            context.interrupt()
+            worker.join(0.01)
+        assert answers == [z3.unknown]
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 DETERMINISM = """
 import sys
 from tmkit.task.pipeline import load_problem
+from tmkit.task.planner import PlannerOptions
 from tmkit.task.planner import PlannerOptions
 from tmkit.task.smt_planner import SmtPlanner
 from tmkit.task.constraints import forbid_step

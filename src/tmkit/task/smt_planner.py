@@ -79,6 +79,17 @@ from tmkit.task.smt_encoding import ENCODINGS, Encoder
 from tmkit.task.smt_text import state_view
 from tmkit.task.step_order import step_order
 
+
+def solver_in(context: z3.Context, seed: int) -> z3.Solver:
+    """The session's solver: finite domains (``QF_FD``), seeded, and blind to SIGINT (z3
+    would otherwise take a Ctrl-C during a check as its own interrupt, end the check as
+    "unknown" and keep it from the process, whose handler, as ``tmkit plan``'s, cancels)."""
+    solver = z3.SolverFor("QF_FD", ctx=context)
+    solver.set("random_seed", seed)
+    solver.set("ctrl_c", False)
+    return solver
+
+
 #: How often :meth:`SmtSession.cancel` re-sends the interrupt while a check runs, s.
 INTERRUPT_PERIOD = 0.01
 
@@ -130,8 +141,7 @@ class SmtSession:
                 invariant_rounds=self._invariants.iterations,
             )
             self._context = z3.Context()
-            self._solver = z3.SolverFor("QF_FD", ctx=self._context)
-            self._solver.set("random_seed", options.seed)
+            self._solver = solver_in(self._context, options.seed)
             self._solver.from_string(self._encoder.initial())
             self._solver.from_string(self._invariant_text(0))
         self._readouts: list[z3.BitVecRef] = []
@@ -162,11 +172,16 @@ class SmtSession:
         return self._clock.statistics()
 
     def cancel(self) -> None:
+        """Cancel from any thread; returns at once. A check that runs is interrupted again
+        every :data:`INTERRUPT_PERIOD` until it returns: z3 polls for interrupts only in
+        some phases (a long preprocessing of new clauses can miss the first ones)."""
         self._cancelled.set()
-        deadline = time.monotonic() + 0.5
-        while self._checking.is_set() and time.monotonic() < deadline:
+        if self._checking.is_set():
+            threading.Thread(target=self._interrupt, name="smt-interrupt", daemon=True).start()
+
+    def _interrupt(self) -> None:
+        while self._checking.is_set():
             self._context.interrupt()
-            self._checking.wait(0)  # (no-op; keeps the loop cheap)
             time.sleep(INTERRUPT_PERIOD)
 
     def close(self) -> None:
