@@ -16,7 +16,7 @@ import pytest
 
 from tmkit.motion import verify_segment
 from tmkit.plan import read_plan
-from tmkit.plan.model import MotionSegment, Reparent
+from tmkit.plan.model import AllowedContacts, MotionSegment, Reparent
 from tmkit.scene.compose import load_scene
 from tmkit.task import validate
 from tmkit.task.domain_parser import parse_domain_file
@@ -84,6 +84,9 @@ def check(plan_file: Path, facts_file: Path, start: Path) -> None:
             if isinstance(segment, Reparent):
                 scene = scene.reparent(segment.frame, segment.new_parent, config)
                 touching = touching.reparent(segment.frame, segment.new_parent, config)
+                continue
+            if isinstance(segment, AllowedContacts):  # only the moved item's contacts
+                assert all(block in pair for pair in segment.allow + segment.end), segment
                 continue
             assert isinstance(segment, MotionSegment)
             result = verify_segment(touching, config, segment)

@@ -15,7 +15,7 @@ import pytest
 from support.ros import REPO_ROOT, NodeProcess, start_node
 
 from tmkit.plan import parse_plan
-from tmkit.plan.model import MotionSegment, Reparent
+from tmkit.plan.model import AllowedContacts, MotionSegment, Reparent
 from tmkit.semantics import load_semantics, task_problem
 from tmkit.task import validate
 from tmkit.task.domain_parser import parse_domain_file
@@ -166,6 +166,9 @@ def check_plan(result: Any, start_scene: Path, goal_scene: Path, goal_fact: str)
             if isinstance(segment, Reparent):
                 scene = scene.reparent(segment.frame, segment.new_parent, config)
                 touching = touching.reparent(segment.frame, segment.new_parent, config)
+                continue
+            if isinstance(segment, AllowedContacts):  # only the moved item's contacts
+                assert all(block in pair for pair in segment.allow + segment.end), segment
                 continue
             assert isinstance(segment, MotionSegment)
             report = verify_segment(touching, config, segment)

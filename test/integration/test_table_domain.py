@@ -15,7 +15,7 @@ from support.ros import REPO_ROOT, NodeProcess
 
 from tmkit.motion import verify_segment
 from tmkit.plan import parse_plan
-from tmkit.plan.model import MotionSegment, Reparent
+from tmkit.plan.model import AllowedContacts, MotionSegment, Reparent
 from tmkit.scene.compose import load_scene
 from tmkit.semantics import load_semantics, task_problem
 from tmkit.task import validate
@@ -86,6 +86,9 @@ def test_the_table_is_set_through_the_node(table_nodes, client) -> None:
             if isinstance(segment, Reparent):
                 scene = scene.reparent(segment.frame, segment.new_parent, config)
                 touching = touching.reparent(segment.frame, segment.new_parent, config)
+                continue
+            if isinstance(segment, AllowedContacts):  # only the moved item's contacts
+                assert all(set(pair) & set(parts) for pair in segment.allow + segment.end), segment
                 continue
             assert isinstance(segment, MotionSegment)
             report = verify_segment(touching, config, segment)
