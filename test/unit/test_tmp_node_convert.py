@@ -9,7 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tmkit.plan.model import MotionSegment, PlanStep, Reparent, StartConfiguration, TaskMotionPlan
+from tmkit.plan.model import (
+    AllowedContacts,
+    MotionSegment,
+    PlanStep,
+    Reparent,
+    StartConfiguration,
+    TaskMotionPlan,
+)
 from tmkit.scene import SceneGraph
 from tmkit.scene.compose import load_scene
 from tmkit.tmp import Outcome, Phase, Progress, TmpStatistics
@@ -94,20 +101,24 @@ def test_a_plan_converts_with_its_timing() -> None:
     from std_msgs.msg import Header
 
     motion = MotionSegment(("a", "b"), np.array([[0.0, 0.0], [1.0, 0.5]]), np.array([0.0, 1.25]))
+    touch = AllowedContacts(allow=(("x", "finger"),), end=(("x", "t"),))
     plan = TaskMotionPlan(
-        steps=(PlanStep("PICK-UP x t 0 -1", (motion, Reparent("x", "hand"))),),
+        steps=(PlanStep("PICK-UP x t 0 -1", (motion, Reparent("x", "hand"), touch)),),
         start=StartConfiguration(("a", "b", "c"), np.array([0.0, 0.0, 2.0])),
     )
     msg = convert.plan_msg(plan, Header(frame_id="world"), "d", 7)
     assert msg.variables == ["a", "b", "c"] and list(msg.start) == [0.0, 0.0, 2.0]
     assert msg.domain == "d" and msg.scene_revision == 7
     step = msg.steps[0]
-    assert step.action == "PICK-UP x t 0 -1" and [s.kind for s in step.segments] == [0, 1]
+    assert step.action == "PICK-UP x t 0 -1" and [s.kind for s in step.segments] == [0, 1, 2]
     points = step.segments[0].trajectory.points
     assert step.segments[0].trajectory.joint_names == ["a", "b"]
     assert list(points[1].positions) == [1.0, 0.5] and list(points[1].velocities) == [0.0, 0.0]
     assert (points[1].time_from_start.sec, points[1].time_from_start.nanosec) == (1, 250_000_000)
     assert step.segments[1].frame == "x" and step.segments[1].new_parent == "hand"
+    contacts = step.segments[2]
+    assert [(c.frame_a, c.frame_b) for c in contacts.allow_contacts] == [("finger", "x")]
+    assert [(c.frame_a, c.frame_b) for c in contacts.end_contacts] == [("t", "x")]
 
 
 def test_statistics_feedback_and_codes() -> None:

@@ -11,6 +11,7 @@ The plan itself runs in :class:`~tmkit.control.execution.PlanExecution`, driven 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -177,47 +178,43 @@ class ExecuteServer:
             time.sleep(ADVANCE_PERIOD)
 
     def _reparent(self, machine: PlanExecution, directive: CallReparent) -> None:
-        node = self.node
-        client = node.apply_reparent
-        if not client.service_is_ready():
-            machine.reparent_answered(
-                False, "the scene node's /scene/apply_reparent is not available"
-            )
-            return
+        def confirmed() -> None:
+            self.node.note_reparent(directive.frame, directive.new_parent)
+
         request = ApplyReparent.Request(frame=directive.frame, new_parent=directive.new_parent)
-        future = client.call_async(request)
-
-        def done(f: Any) -> None:
-            try:
-                response = f.result()
-            except Exception as error:  # a failed call is a refused reparent
-                machine.reparent_answered(False, repr(error))
-                return
-            if response.success:
-                node.note_reparent(directive.frame, directive.new_parent)
-            machine.reparent_answered(bool(response.success), str(response.reason))
-
-        future.add_done_callback(done)
+        self._call_scene(machine, self.node.apply_reparent, request, confirmed)
 
     def _contacts(self, machine: PlanExecution, directive: CallContacts) -> None:
-        client = self.node.change_contacts
-        if not client.service_is_ready():
-            machine.reparent_answered(
-                False, "the scene node's /scene/change_contacts is not available"
-            )
-            return
         change = directive.change
         request = ChangeContacts.Request(
             allow=[AllowedCollision(frame_a=a, frame_b=b) for a, b in change.allow],
             end=[AllowedCollision(frame_a=a, frame_b=b) for a, b in change.end],
         )
+        self._call_scene(machine, self.node.change_contacts, request)
+
+    @staticmethod
+    def _call_scene(
+        machine: PlanExecution,
+        client: Any,
+        request: Any,
+        confirmed: Callable[[], None] | None = None,
+    ) -> None:
+        """Send ``request`` to the scene node; its answer (a failed call or a missing
+        service: a refusal) goes to ``machine``, after ``confirmed`` on success."""
+        if not client.service_is_ready():
+            machine.reparent_answered(
+                False, f"the scene node's {client.service_name} is not available"
+            )
+            return
 
         def done(f: Any) -> None:
             try:
                 response = f.result()
-            except Exception as error:  # a failed call is a refused change
+            except Exception as error:  # a failed call is a refusal
                 machine.reparent_answered(False, repr(error))
                 return
+            if response.success and confirmed is not None:
+                confirmed()
             machine.reparent_answered(bool(response.success), str(response.reason))
 
         client.call_async(request).add_done_callback(done)

@@ -32,7 +32,9 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import rclpy
 from builtin_interfaces.msg import Time
@@ -200,37 +202,50 @@ class SceneNode(Node):
         response.robot_description = self.graph.metadata.robot_description
         return response
 
+    def refuse(self, response: Any, reason: str, log: Callable[[str], Any] | None = None) -> Any:
+        """``response`` as a refusal for ``reason`` (logged with ``log``), at this revision."""
+        response.success = False
+        response.reason = reason
+        response.revision = self.revision
+        if log is not None:
+            log(reason)
+        return response
+
+    def stale(self, expected: int) -> str | None:
+        """Why a request made at revision ``expected`` (0: any) is stale, if it is."""
+        if expected and expected != self.revision:
+            return (
+                f"stale revision: the scene is at revision {self.revision}, "
+                f"the request expected {expected}"
+            )
+        return None
+
+    def commit(self, graph: SceneGraph, what: str) -> str | None:
+        """Persist ``graph`` as the next revision and make it current; why not, if not."""
+        try:
+            self.persist(graph, self.revision + 1)
+        except TmkitError as error:
+            return f"{what} not made: {error}"
+        self.graph = graph
+        self.revision += 1
+        return None
+
     def on_apply_reparent(
         self, request: ApplyReparent.Request, response: ApplyReparent.Response
     ) -> ApplyReparent.Response:
-        if request.expected_revision and request.expected_revision != self.revision:
-            response.success = False
-            response.reason = (
-                f"stale revision: the scene is at revision {self.revision}, "
-                f"the request expected {request.expected_revision}"
-            )
-            response.revision = self.revision
-            return response
+        stale = self.stale(request.expected_revision)
+        if stale is not None:
+            return self.refuse(response, stale)
         new_parent = request.new_parent or self.graph.root
         try:
             old_parent = self.graph[request.frame].parent
             graph = self.graph.reparent(request.frame, new_parent, self.config)
         except TmkitError as error:
-            response.success = False
-            response.reason = str(error)
-            response.revision = self.revision
             self.get_logger().warning(f"reparent refused: {error.message}")
-            return response
-        try:
-            self.persist(graph, self.revision + 1)
-        except TmkitError as error:
-            response.success = False
-            response.reason = f"reparent not made: {error}"
-            response.revision = self.revision
-            self.get_logger().error(response.reason)
-            return response
-        self.graph = graph
-        self.revision += 1
+            return self.refuse(response, str(error))
+        failed = self.commit(graph, "reparent")
+        if failed is not None:
+            return self.refuse(response, failed, self.get_logger().error)
         self.reparented.add(request.frame)
         stamp = self.stamp()
         self.reparent_pub.publish(
@@ -247,14 +262,9 @@ class SceneNode(Node):
     def on_change_contacts(
         self, request: ChangeContacts.Request, response: ChangeContacts.Response
     ) -> ChangeContacts.Response:
-        response.revision = self.revision
-        if request.expected_revision and request.expected_revision != self.revision:
-            response.success = False
-            response.reason = (
-                f"stale revision: the scene is at revision {self.revision}, "
-                f"the request expected {request.expected_revision}"
-            )
-            return response
+        stale = self.stale(request.expected_revision)
+        if stale is not None:
+            return self.refuse(response, stale)
         try:
             change = AllowedContacts(
                 tuple((str(c.frame_a), str(c.frame_b)) for c in request.allow),
@@ -264,43 +274,28 @@ class SceneNode(Node):
                 change.applied_to(self.graph.allowed_collisions)
             )
         except TmkitError as error:
-            response.success = False
-            response.reason = str(error)
             self.get_logger().warning(f"change of contacts refused: {error.message}")
-            return response
-        if graph is self.graph:
-            response.success = True
-            return response
-        try:
-            self.persist(graph, self.revision + 1)
-        except TmkitError as error:
-            response.success = False
-            response.reason = f"change of contacts not made: {error}"
-            self.get_logger().error(response.reason)
-            return response
-        self.graph = graph
-        self.revision += 1
-        self.graph_pub.publish(scene_msg(graph, self.revision, self.stamp(), self.root_frame))
+            return self.refuse(response, str(error))
+        if graph is not self.graph:
+            failed = self.commit(graph, "change of contacts")
+            if failed is not None:
+                return self.refuse(response, failed, self.get_logger().error)
+            self.graph_pub.publish(scene_msg(graph, self.revision, self.stamp(), self.root_frame))
+            shown = [f"+{a}/{b}" for a, b in change.allow] + [f"-{a}/{b}" for a, b in change.end]
+            self.get_logger().info(f"allowed contacts {' '.join(shown)} (revision {self.revision})")
         response.success = True
         response.revision = self.revision
-        shown = [f"+{a}/{b}" for a, b in change.allow] + [f"-{a}/{b}" for a, b in change.end]
-        self.get_logger().info(f"allowed contacts {' '.join(shown)} (revision {self.revision})")
         return response
 
     def on_reset(
         self, request: ResetScene.Request, response: ResetScene.Response
     ) -> ResetScene.Response:
-        try:
-            self.persist(self.loaded, self.revision + 1)
-        except TmkitError as error:
-            response.success = False
-            response.message = f"reset not made: {error}"
-            response.revision = self.revision
-            self.get_logger().error(response.message)
+        failed = self.commit(self.loaded, "reset")
+        if failed is not None:
+            response.success, response.message, response.revision = False, failed, self.revision
+            self.get_logger().error(failed)
             return response
-        self.graph = self.loaded
         self.reparented.clear()
-        self.revision += 1
         self.publish_scene()
         response.success = True
         response.message = f"scene reset to the loaded scene ({len(self.graph)} frames)"
