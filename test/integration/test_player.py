@@ -69,6 +69,13 @@ def _span_s(messages: list[BagMessage]) -> float:
     return (messages[-1].log_time_ns - messages[0].log_time_ns) / 1e9
 
 
+def _inner_span_s(messages: list[BagMessage]) -> float:
+    """The span of the middle 80 % of ``messages`` (the first ones of a replay may arrive
+    late, all at once, while discovery settles)."""
+    k = len(messages) // 10
+    return _span_s(messages[k : len(messages) - k])
+
+
 def _latched_message_arrives(context: object, topic: str, timeout: float) -> str | None:
     """What a subscription created now (transient local) receives on ``topic``."""
     import rclpy
@@ -172,7 +179,8 @@ def test_rate_and_start_offset(
     expected = [m for m in states if m.log_time_ns >= first]
     assert 0 < len(expected) < len(states)
     assert [m.data for m in replayed["/joint_states"]] == [m.data for m in expected]
-    assert abs(_span_s(replayed["/joint_states"]) - _span_s(expected) / 2.0) < 0.15
+    assert len(replayed["/joint_states"]) >= 20
+    assert abs(_inner_span_s(replayed["/joint_states"]) - _inner_span_s(expected) / 2.0) < 0.1
     # The latched description, recorded before the offset, is there from the start.
     assert len(replayed["/robot_description"]) == 1
 
