@@ -259,24 +259,16 @@ class PlanExecution:
         return self._fail(status.code, self._describe_failure(status))
 
     def _reparent_phase(self, now: float, item: ReparentItem, sensing: Sensing) -> list[Directive]:
-        s = self.settings
         if self.phase is Phase.SETTLING:
             return self._settle(now, item, sensing)
         if self.phase is Phase.REPARENTING:
-            if self._reply is None:
-                if now - self._since > s.reparent_timeout:
-                    return self._fail(
-                        ResultCode.REPARENT_REJECTED,
-                        f"the scene did not answer the reparent of {item.frame} within "
-                        f"{s.reparent_timeout:g} s",
-                    )
-                return []
-            success, reason = self._reply
-            if not success:
-                return self._fail(
-                    ResultCode.REPARENT_REJECTED,
-                    f"the scene refused to reparent {item.frame} under {item.new_parent}: {reason}",
-                )
+            waiting = self._scene_answer(
+                now,
+                f"the reparent of {item.frame}",
+                f"to reparent {item.frame} under {item.new_parent}",
+            )
+            if waiting is not None:
+                return waiting
             self._since = now
             if item.kind is ReparentKind.GRASP:
                 self.phase = Phase.CHECKING
@@ -290,22 +282,29 @@ class PlanExecution:
         return []
 
     def _contacts_phase(self, now: float, sensing: Sensing) -> list[Directive]:
+        what = "the change of the allowed contacts"
+        waiting = self._scene_answer(now, what, what)
+        if waiting is not None:
+            return waiting
+        self.phase = Phase.NEXT
+        return self._next(now, sensing)
+
+    def _scene_answer(self, now: float, asked: str, refused: str) -> list[Directive] | None:
+        """``None`` once the scene has accepted what was asked; else what to do meanwhile
+        (nothing while waiting, a failure on a refusal or after ``reparent_timeout``)."""
         if self._reply is None:
             if now - self._since > self.settings.reparent_timeout:
                 return self._fail(
                     ResultCode.REPARENT_REJECTED,
-                    "the scene did not answer the change of the allowed contacts within "
-                    f"{self.settings.reparent_timeout:g} s",
+                    f"the scene did not answer {asked} within {self.settings.reparent_timeout:g} s",
                 )
             return []
         success, reason = self._reply
         if not success:
             return self._fail(
-                ResultCode.REPARENT_REJECTED,
-                f"the scene refused the change of the allowed contacts: {reason}",
+                ResultCode.REPARENT_REJECTED, f"the scene refused {refused}: {reason}"
             )
-        self.phase = Phase.NEXT
-        return self._next(now, sensing)
+        return None
 
     def _settle(self, now: float, item: ReparentItem, sensing: Sensing) -> list[Directive]:
         s = self.settings

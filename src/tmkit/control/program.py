@@ -362,15 +362,12 @@ def _reparent(
         # an object the plan starts holding (made while the robot held it)
         carried = grippers.carrying(graph, spec.frame)
         if carried is not None and carried != grasp_by:
-            ee = grippers[carried].end_effector
-            T_ee_object = inverse(graph.T_world(ee, q)) @ graph.T_world(spec.frame, q)
-            held[spec.frame] = (carried, T_ee_object)
+            held[spec.frame] = (carried, _T_ee(graph, grippers[carried], spec.frame, q))
     release_by = held[spec.frame][0] if spec.frame in held else None
     if grasp_by is not None and release_by is None:
         gripper = grippers[grasp_by]
         T_world_object = graph.T_world(spec.frame, q)
-        T_world_ee = graph.T_world(gripper.end_effector, q)
-        T_ee_object = inverse(T_world_ee) @ T_world_object
+        T_ee_object = _T_ee(graph, gripper, spec.frame, q)
         held[spec.frame] = (grasp_by, T_ee_object)
         item = ReparentItem(
             step,
@@ -402,6 +399,11 @@ def _reparent(
     else:
         item = ReparentItem(step, segment, action, spec.frame, new_parent, ReparentKind.PLAIN)
     return item, moved
+
+
+def _T_ee(graph: SceneGraph, gripper: Gripper, frame: str, q: Configuration) -> FloatArray:
+    """``T_ee_frame``: ``frame`` in ``gripper``'s end-effector frame at ``q``."""
+    return inverse(graph.T_world(gripper.end_effector, q)) @ graph.T_world(frame, q)
 
 
 def _approach(item: ReparentItem) -> Approach | None:

@@ -183,11 +183,6 @@ def end_touch(prev: Fragment, frame: str, links: Arm | Iterable[str]) -> Fragmen
     return prev.then_contacts(AllowedContacts(end=ended))
 
 
-def with_allowed(scene: SceneGraph, allowed: frozenset[tuple[str, str]]) -> SceneGraph:
-    """``scene`` with exactly the allowed-collision pairs ``allowed``."""
-    return scene.with_allowed_collisions(allowed)
-
-
 def fail(message: str, colliding_frames: Iterable[tuple[str, str]] = ()) -> RefinementError:
     """A :class:`RefinementError` to raise from a refinement function (``raise
     fail("no free place")``)."""

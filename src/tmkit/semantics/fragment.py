@@ -98,15 +98,14 @@ class Fragment:
             change.applied_to(self.final_scene.allowed_collisions)
         )
         records = self.records
-        if records and isinstance(records[-1].segment, AllowedContacts):
-            merged = records[-1].segment.then(change)
+        record = SegmentRecord(change, self.final_scene, self.final_config)
+        last = records[-1] if records else None
+        if last is not None and isinstance(last.segment, AllowedContacts):
             records = records[:-1]
+            merged = last.segment.then(change)
+            record = SegmentRecord(merged, last.scene, last.config)
             if merged.empty:
                 return replace(self, final_scene=scene, records=records)
-            change = merged
-            record = SegmentRecord(change, self.records[-1].scene, self.records[-1].config)
-        else:
-            record = SegmentRecord(change, self.final_scene, self.final_config)
         return replace(self, final_scene=scene, records=(*records, record))
 
     def with_scene(self, final_scene: SceneGraph) -> Fragment:

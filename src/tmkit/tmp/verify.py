@@ -33,7 +33,6 @@ from tmkit.motion.verify import JOIN_TOLERANCE
 from tmkit.plan.model import AllowedContacts, MotionSegment, Reparent
 from tmkit.scene.config import Configuration
 from tmkit.scene.graph import SceneGraph
-from tmkit.semantics.builders import with_allowed
 from tmkit.task.model import Problem
 from tmkit.task.validator import ValidationReport, validate
 from tmkit.tmp.refine import RefinedStep
@@ -109,7 +108,7 @@ def verify_refined(
                 return PlanVerification(False, f"{step.operator}: {problem_text}", report, index)
             allowed = record.scene.allowed_collisions
             if memo is None or memo[0] is not scene or memo[1] != allowed:
-                memo = (scene, allowed, with_allowed(scene, allowed))
+                memo = (scene, allowed, scene.with_allowed_collisions(allowed))
             checked = memo[2]
             result = verify_segment(checked, config, segment, models=cache, index=segments)
             segments += 1
