@@ -4,6 +4,8 @@ to success, stops on request, and reports its ticks in the timing ring."""
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 from support.control_scenes import ARM_HOME, ARM_JOINTS, ServoPlant, arm_graph
@@ -48,7 +50,7 @@ def run(client: LoopClient, plant: ServoPlant, steps: int, t0: float) -> float:
     t = t0
     for i in range(steps):
         t += DT
-        client.write_state(plant.q, plant.v, t, 0.0, True, i)
+        client.write_state(plant.q, plant.v, t, time.monotonic(), True, i)
         assert client.wait_command(5.0), client.failure
         assert client.read_command(p, v) > 0
         plant.step(p, v)
