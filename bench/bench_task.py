@@ -1,6 +1,6 @@
 """Task planning figures: the incremental SMT planner against Fast Downward, side by side.
 
-    source scripts/env.sh && python bench/bench_task.py [--quick] [--alternates N]
+    source scripts/env.sh && python bench/bench_task.py [--quick] [--alternates N] [--only NAMES]
 
 For each problem (fixed-seed generators: blocksworld 4-10 blocks, Towers of Hanoi 3-6
 discs, the TMKit-style grid blocksworld with 3-6 blocks on 49 table cells, and delivery,
@@ -308,6 +308,9 @@ def main() -> int:
     parser.add_argument(
         "--only-ours", action="store_true", help="skip Fast Downward (the alternates' figures)"
     )
+    parser.add_argument(
+        "--only", default="", help="comma-separated problems to run (e.g. hanoi-4,delivery-4)"
+    )
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
@@ -326,7 +329,11 @@ def main() -> int:
         planners = planners[:1]
     rows = []
     started = time.perf_counter()
-    for case in cases(args.quick):
+    selected = [c for c in cases(args.quick) if not args.only or c.name in args.only.split(",")]
+    if not selected:
+        names = ", ".join(c.name for c in cases(args.quick))
+        parser.error(f"--only {args.only!r} names no problem; valid names: {names}")
+    for case in selected:
         found: dict[str, dict[str, object]] = {
             label: {"error": "not run"} for label in ("lama", "opt")
         }

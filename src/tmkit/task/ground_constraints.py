@@ -28,13 +28,13 @@ from tmkit.task.errors import ConstraintError, TaskError
 from tmkit.task.ground_formulas import g_and
 from tmkit.task.ground_model import (
     UNDEFINED,
+    DerivedTruth,
     GAtom,
     GFormula,
     GNot,
     GroundTask,
     GState,
     GValue,
-    derive,
     goal_holds,
     holds,
     successor,
@@ -225,12 +225,12 @@ def violated(
     if isinstance(constraint, GroundForbid):
         test = g_and(constraint.literals)
         return any(
-            a == constraint.action and holds(test, states[i], derive(task, states[i]))
+            a == constraint.action and holds(test, states[i], DerivedTruth(task, states[i]))
             for i, a in enumerate(actions)
         )
     if isinstance(constraint, GroundForbidPlan):
         return tuple(actions) == constraint.actions
-    truths = [holds(constraint.formula, s, derive(task, s)) for s in states]
+    truths = [holds(constraint.formula, s, DerivedTruth(task, s)) for s in states]
     if constraint.when is Occurrence.ALWAYS:
         return not all(truths)
     if constraint.when is Occurrence.NEVER:

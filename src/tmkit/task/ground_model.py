@@ -15,7 +15,8 @@ a plan); the validator (:mod:`tmkit.task.validator`) checks plans on its own pat
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import functools
+from collections.abc import Container, Mapping
 from dataclasses import dataclass
 
 from tmkit.task.model import FluentKey, GroundAtom, Problem
@@ -120,6 +121,15 @@ class GroundTask:
     constant_atoms: frozenset[GroundAtom]
     constant_values: Mapping[FluentKey, int]
 
+    @functools.cached_property
+    def derived_component(self) -> tuple[tuple[int, ...], ...]:
+        """The stratum (member of :attr:`derived_order`) of each derived atom."""
+        out: list[tuple[int, ...]] = [()] * len(self.derived_atoms)
+        for component in self.derived_order:
+            for index in component:
+                out[index] = component
+        return tuple(out)
+
     def action_index(self) -> dict[tuple[str, tuple[str, ...]], int]:
         return {(a.name, a.args): i for i, a in enumerate(self.actions)}
 
@@ -133,7 +143,9 @@ class GState:
     values: tuple[int, ...]
 
 
-def holds(formula: GFormula, state: GState, derived: frozenset[int] | set[int]) -> bool:
+def holds(formula: GFormula, state: GState, derived: Container[int]) -> bool:
+    """Whether ``formula`` holds in ``state``; ``derived`` answers which derived atoms are
+    true (a set, or a :class:`DerivedTruth` that evaluates them when asked)."""
     if isinstance(formula, GAtom):
         return formula.index in state.atoms
     if isinstance(formula, GValue):
@@ -152,8 +164,63 @@ def holds(formula: GFormula, state: GState, derived: frozenset[int] | set[int]) 
     return formula.value
 
 
+class DerivedTruth:
+    """The derived atoms of one state, each evaluated when a formula first asks for it
+    (with the strata it depends on), so an action or goal that reads two of a task's
+    derived atoms costs two bodies, not all of them. Same answers as :func:`derive`."""
+
+    __slots__ = ("_known", "_state", "_task")
+
+    def __init__(self, task: GroundTask, state: GState) -> None:
+        self._task = task
+        self._state = state
+        self._known: dict[int, bool] = {}
+
+    def __contains__(self, index: object) -> bool:
+        if not isinstance(index, int):
+            return False
+        known = self._known.get(index)
+        if known is None:
+            self._evaluate(index)
+            known = self._known[index]
+        return known
+
+    def _evaluate(self, index: int) -> None:
+        task, known = self._task, self._known
+        component = task.derived_component[index]
+        if len(component) == 1:
+            known[index] = False  # a self-reference reads false: the least fixpoint
+            known[index] = holds(task.derived_bodies[index], self._state, self)
+            return
+        true: set[int] = set()
+        stratum = _Stratum(frozenset(component), true, self)
+        changed = True
+        while changed:
+            changed = False
+            for member in component:
+                if member not in true and holds(task.derived_bodies[member], self._state, stratum):
+                    true.add(member)
+                    changed = True
+        for member in component:
+            known[member] = member in true
+
+
+class _Stratum:
+    """A recursive stratum during its fixpoint: its members as found so far, the other
+    derived atoms (lower strata) from the state's :class:`DerivedTruth`."""
+
+    __slots__ = ("_lower", "_members", "_true")
+
+    def __init__(self, members: frozenset[int], true: set[int], lower: DerivedTruth) -> None:
+        self._members, self._true, self._lower = members, true, lower
+
+    def __contains__(self, index: object) -> bool:
+        return index in self._true if index in self._members else index in self._lower
+
+
 def derive(task: GroundTask, state: GState) -> frozenset[int]:
-    """The derived atoms true in ``state`` (stratum by stratum, least fixpoints)."""
+    """The derived atoms true in ``state`` (stratum by stratum, least fixpoints); all of
+    them, where :class:`DerivedTruth` evaluates only those asked for."""
     true: set[int] = set()
     for component in task.derived_order:
         changed = True
@@ -169,7 +236,7 @@ def derive(task: GroundTask, state: GState) -> frozenset[int]:
 def successor(task: GroundTask, action: GroundAction, state: GState) -> GState | None:
     """The state after ``action``, or ``None`` if it is not applicable in ``state``
     (its precondition fails, or two of its effects assign one fluent different values)."""
-    derived = derive(task, state)
+    derived = DerivedTruth(task, state)
     if not holds(action.precondition, state, derived):
         return None
     adds: set[int] = set()
@@ -192,4 +259,4 @@ def successor(task: GroundTask, action: GroundAction, state: GState) -> GState |
 
 
 def goal_holds(task: GroundTask, state: GState) -> bool:
-    return holds(task.goal, state, derive(task, state))
+    return holds(task.goal, state, DerivedTruth(task, state))
