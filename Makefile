@@ -75,14 +75,10 @@ demo: setup
 
 # The full run also runs the long (slow) variants of the tests: 100 plan goals, nodes
 # killed mid-execution, the graph split over a veth link, 60 s recordings (the fuzzers'
-# long runs are bench_fuzz's, above). The veth split runs in a pytest process of its own:
-# after the fault tests' graphs in the same process it does not discover the planner over
-# the link (an open issue of the test harness; alone it passes).
-SPLIT_TEST = test/integration/test_security.py::test_the_graph_split_over_a_link_plans_and_executes
+# long runs are bench_fuzz's, above).
 bench: setup
 	$(ENV) python bench/run_all.py $(if $(QUICK),--quick)
-	$(if $(QUICK),,$(ENV) pytest --run-slow -m slow test/unit test/integration --deselect $(SPLIT_TEST) $(PYTEST_ARGS))
-	$(if $(QUICK),,$(ENV) pytest --run-slow $(SPLIT_TEST) $(PYTEST_ARGS))
+	$(if $(QUICK),,$(ENV) pytest --run-slow -m slow test/unit test/integration $(PYTEST_ARGS))
 
 lock:
 	$(VENV)/bin/python scripts/lock.py requirements.lock

@@ -12,7 +12,6 @@ import math
 import os
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -358,16 +357,11 @@ def test_the_graph_split_over_a_link_plans_and_executes(
     node_env: dict[str, str],
     tmp_path: Path,
     processes: list[NodeProcess],
-    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """Scene and planner in the namespace; simulation and controller here; a client here
-    plans over the link and executes what was planned. Discovery opened to the link on
-    both sides (subnet and static peers), data over UDP through the veth pair."""
-    import rclpy
-    from rclpy.context import Context
-
-    from tmkit_interfaces.action import Execute, Plan
-
+    (:mod:`support.split_client`) plans over the link and executes what was planned.
+    Discovery opened to the link on both sides (subnet and static peers), data over UDP
+    through the veth pair."""
     there = opened(node_env, link.host_ip)
     here = opened(node_env, link.ns_ip)
     scene_args = ["-p", f"scene_files:=['{SUSSMAN_START}']", "-p", "publish_rate:=10.0"]
@@ -386,35 +380,20 @@ def test_the_graph_split_over_a_link_plans_and_executes(
             started=processes,
             with_scene=False,  # the scene node across the link serves the scene
         )
-        for key in (
-            "ROS_AUTOMATIC_DISCOVERY_RANGE",
-            "ROS_STATIC_PEERS",
-            "FASTDDS_BUILTIN_TRANSPORTS",
-        ):
-            monkeypatch.setenv(key, here[key])
-        context = Context()
-        rclpy.init(context=context, domain_id=int(node_env["ROS_DOMAIN_ID"]))
-        client = GraphClient(context, "split_client")
-        try:
-            client.spin_until(client.plan.server_is_ready, 240.0, "the planner over the link")
-            began = time.monotonic()
-            outcome = client.watched(
-                client.plan,
-                Plan.Goal(domain="sussman", problem="c-aside"),
-                "/planner/plan",
-                silence=15.0,
-            ).wait(600.0)
-            assert outcome.ok, outcome.lost
-            result = outcome.result
-            assert result.error_code == 0, result.error_message + planner.log()[-2000:]
-            print(f"FIGURE plan over the link: {time.monotonic() - began:.1f} s")
-            began = time.monotonic()
-            outcome = client.watched(
-                client.execute, Execute.Goal(plan=result.plan), "/control/execute"
-            ).wait(600.0)
-            assert outcome.ok, outcome.lost
-            assert outcome.result.error_code == 0, outcome.result.error_string
-            print(f"FIGURE execution of that plan here: {time.monotonic() - began:.1f} s")
-        finally:
-            client.close()
-            context.try_shutdown()
+        test_root, python_path = str(REPO_ROOT / "test"), here.get("PYTHONPATH", "")
+        # the client runs in a process of its own, with these discovery settings from its
+        # start: in this process, after other tests' participants, it never discovered the
+        # planner over the link (see support.split_client)
+        done = subprocess.run(
+            [sys.executable, "-m", "support.split_client", node_env["ROS_DOMAIN_ID"]],
+            env={**here, "PYTHONPATH": os.pathsep.join(filter(None, [test_root, python_path]))},
+            cwd=test_root,
+            capture_output=True,
+            text=True,
+            timeout=1500,
+            check=False,
+        )
+        print(done.stdout)
+        assert done.returncode == 0 and "SPLIT OK" in done.stdout, (
+            done.stdout + done.stderr[-3000:] + planner.log()[-2000:]
+        )
