@@ -188,7 +188,7 @@ class DerivedTruth:
     def _evaluate(self, index: int) -> None:
         task, known = self._task, self._known
         component = task.derived_component[index]
-        if len(component) == 1:
+        if len(component) <= 1:
             known[index] = False  # a self-reference reads false: the least fixpoint
             known[index] = holds(task.derived_bodies[index], self._state, self)
             return

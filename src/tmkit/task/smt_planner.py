@@ -79,14 +79,24 @@ from tmkit.task.smt_encoding import ENCODINGS, Encoder
 from tmkit.task.smt_text import state_view
 from tmkit.task.step_order import step_order
 
+#: Conflicts before the SAT core first garbage-collects its learned clauses (z3's default
+#: is 20000). Deepening runs one long-lived solver through many checks, and with the
+#: default its later checks ran 2-3.5x slower than the same check in a fresh solver
+#: (Hanoi 5, horizons 10-16). Collecting from 100 conflicts on made Hanoi 5's first plan
+#: 3-4x faster (17.7 s -> 4.8-6 s, each horizon now faster than a fresh solver's) and
+#: left problems solved in fewer conflicts as they were (measured: bench_task).
+GC_INITIAL_CONFLICTS = 100
+
 
 def solver_in(context: z3.Context, seed: int) -> z3.Solver:
-    """The session's solver: finite domains (``QF_FD``), seeded, and blind to SIGINT (z3
+    """The session's solver: finite domains (``QF_FD``), seeded, blind to SIGINT (z3
     would otherwise take a Ctrl-C during a check as its own interrupt, end the check as
-    "unknown" and keep it from the process, whose handler, as ``tmkit plan``'s, cancels)."""
+    "unknown" and keep it from the process, whose handler, as ``tmkit plan``'s, cancels),
+    and collecting learned clauses early (:data:`GC_INITIAL_CONFLICTS`)."""
     solver = z3.SolverFor("QF_FD", ctx=context)
     solver.set("random_seed", seed)
     solver.set("ctrl_c", False)
+    solver.set("sat.gc.initial", GC_INITIAL_CONFLICTS)
     return solver
 
 
