@@ -10,6 +10,7 @@ from pathlib import Path
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from support.task_domains import ABOVE
 
 from tmkit.task import generators
 from tmkit.task.domain_parser import parse_domain
@@ -19,17 +20,6 @@ from tmkit.task.problem_parser import parse_problem
 
 DOMAINS = Path(__file__).resolve().parents[2] / "config" / "domains"
 
-ABOVE = """(define (domain above) (:requirements :strips :derived-predicates)
-  (:predicates (on ?x ?y) (ontable ?x) (clear ?x) (handempty) (holding ?x) (above ?x ?y))
-  (:derived (above ?x ?y) (or (on ?x ?y) (exists (?z) (and (on ?x ?z) (above ?z ?y)))))
-  (:action pick-up :parameters (?x) :precondition (and (clear ?x) (ontable ?x) (handempty))
-    :effect (and (not (ontable ?x)) (not (clear ?x)) (not (handempty)) (holding ?x)))
-  (:action put-down :parameters (?x) :precondition (holding ?x)
-    :effect (and (not (holding ?x)) (clear ?x) (handempty) (ontable ?x)))
-  (:action stack :parameters (?x ?y) :precondition (and (holding ?x) (clear ?y))
-    :effect (and (not (holding ?x)) (not (clear ?y)) (clear ?x) (handempty) (on ?x ?y)))
-  (:action unstack :parameters (?x ?y) :precondition (and (on ?x ?y) (clear ?x) (handempty))
-    :effect (and (holding ?x) (clear ?y) (not (clear ?x)) (not (handempty)) (not (on ?x ?y)))))"""
 ABOVE_PROBLEM = """(define (problem tower) (:domain above) (:objects a b c d e)
   (:init (ontable a) (on b a) (on c b) (ontable d) (on e d) (clear c) (clear e) (handempty))
   (:goal (and (above a e) (above e c))))"""

@@ -15,6 +15,7 @@ import pytest
 import z3
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from support.task_domains import ABOVE
 
 from tmkit.task import generators
 from tmkit.task.bfs import breadth_first_plan
@@ -44,17 +45,6 @@ DOMAINS = ROOT / "config" / "domains"
 SHIPPED = sorted(p for p in DOMAINS.glob("*/*.pddl") if p.name != "domain.pddl")
 ENCODINGS = ("sequential", "parallel")
 
-ABOVE = """(define (domain above) (:requirements :strips :derived-predicates)
-  (:predicates (on ?x ?y) (ontable ?x) (clear ?x) (handempty) (holding ?x) (above ?x ?y))
-  (:derived (above ?x ?y) (or (on ?x ?y) (exists (?z) (and (on ?x ?z) (above ?z ?y)))))
-  (:action pick-up :parameters (?x) :precondition (and (clear ?x) (ontable ?x) (handempty))
-    :effect (and (not (ontable ?x)) (not (clear ?x)) (not (handempty)) (holding ?x)))
-  (:action put-down :parameters (?x) :precondition (holding ?x)
-    :effect (and (not (holding ?x)) (clear ?x) (handempty) (ontable ?x)))
-  (:action stack :parameters (?x ?y) :precondition (and (holding ?x) (clear ?y))
-    :effect (and (not (holding ?x)) (not (clear ?y)) (clear ?x) (handempty) (on ?x ?y)))
-  (:action unstack :parameters (?x ?y) :precondition (and (on ?x ?y) (clear ?x) (handempty))
-    :effect (and (holding ?x) (clear ?y) (not (clear ?x)) (not (handempty)) (not (on ?x ?y)))))"""
 ABOVE_PROBLEM = """(define (problem tower) (:domain above) (:objects a b c d)
   (:init (ontable a) (ontable b) (on c b) (ontable d) (clear a) (clear c) (clear d) (handempty))
   (:goal (and (above a d) (above d b) (not (above c b)))))"""
