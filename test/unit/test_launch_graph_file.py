@@ -3,6 +3,7 @@ file, line and column and what was expected (never another exception)."""
 
 from __future__ import annotations
 
+import gc
 import time
 from pathlib import Path
 
@@ -311,18 +312,25 @@ POSITIONS = st.integers(min_value=0, max_value=len(VALID_SMALL))
 
 def check_mutation(directory: Path, position: int, cut: int, insert: str) -> None:
     """The mutated file either reads or fails with a LaunchError, within 1 s of CPU
-    (CPU time, not wall time: the machines are shared)."""
+    (CPU time, not wall time: the machines are shared). The collector is off while the
+    file is read: its passes over this process's heap (hypothesis's state after 10^5
+    examples, every test module loaded) are not the reader's time; it runs again, on
+    its usual thresholds, once the reading is over (as in test/fuzz/harness.py)."""
     text = VALID_SMALL[:position] + insert + VALID_SMALL[position + cut :]
     path = directory / "fuzz.yaml"
     # "\xff" stands for the byte 0xff (not valid UTF-8), not the character U+00FF.
     path.write_bytes(text.encode("utf-8").replace(b"\xc3\xbf", b"\xff"))
+    gc.disable()
     start = time.process_time()
     try:
         read_graph(path)
     except LaunchError as error:
         assert error.location is None or error.location.file == str(path)
         assert str(error)
-    assert time.process_time() - start < 1.0
+    finally:
+        seconds = time.process_time() - start
+        gc.enable()
+    assert seconds < 1.0, f"{seconds:.2f} s of CPU time"
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))
