@@ -1,5 +1,5 @@
 """Derived atoms evaluated on demand (:class:`DerivedTruth`) give the answers of the
-eager fixpoint (:func:`derive`) whatever the order they are asked in: on random walks
+eager fixpoint (``derive`` below, the oracle) whatever the order they are asked in: on random walks
 of a recursive derived predicate over fluents (``above``) and of the delivery domain.
 (That both agree with the lifted PDDL semantics is checked in ``test_task_grounding``.)"""
 
@@ -14,7 +14,7 @@ from support.task_domains import ABOVE
 
 from tmkit.task import generators
 from tmkit.task.domain_parser import parse_domain
-from tmkit.task.ground_model import DerivedTruth, GroundTask, derive, successor
+from tmkit.task.ground_model import DerivedTruth, GroundTask, GState, holds, successor
 from tmkit.task.pipeline import ground_problem
 from tmkit.task.problem_parser import parse_problem
 
@@ -23,6 +23,20 @@ DOMAINS = Path(__file__).resolve().parents[2] / "config" / "domains"
 ABOVE_PROBLEM = """(define (problem tower) (:domain above) (:objects a b c d e)
   (:init (ontable a) (on b a) (on c b) (ontable d) (on e d) (clear c) (clear e) (handempty))
   (:goal (and (above a e) (above e c))))"""
+
+
+def derive(task: GroundTask, state: GState) -> frozenset[int]:
+    """The derived atoms true in ``state``: every stratum's least fixpoint, in order."""
+    true: set[int] = set()
+    for component in task.derived_order:
+        changed = True
+        while changed:
+            changed = False
+            for index in component:
+                if index not in true and holds(task.derived_bodies[index], state, true):
+                    true.add(index)
+                    changed = len(component) > 1
+    return frozenset(true)
 
 
 def _task(name: str, seed: int) -> GroundTask:

@@ -338,6 +338,22 @@ def test_cancel_from_another_thread_stops_the_search() -> None:
     assert session.next_plan().status is PlanStatus.CANCELED
 
 
+def test_repeated_cancels_start_one_interrupting_thread() -> None:
+    # A check that z3 is slow to interrupt, held open: each cancel during it used to
+    # start another thread re-sending the interrupt.
+    session = SmtPlanner().start(_hard(), PlannerOptions(encoding="sequential"))
+    session._checking.set()
+    try:
+        for _ in range(5):
+            session.cancel()
+        interrupters = sum(t.name == "smt-interrupt" for t in threading.enumerate())
+    finally:
+        session._checking.clear()
+    assert interrupters == 1
+    time.sleep(0.05)
+    assert not any(t.name == "smt-interrupt" for t in threading.enumerate())
+
+
 def _pigeonhole(n: int, context: z3.Context) -> list[z3.BoolRef]:
     """n pigeons in n - 1 holes: unsat, and hard for a SAT solver (n = 11: seconds)."""
     p = [[z3.Bool(f"p{i}_{j}", context) for j in range(n - 1)] for i in range(n)]

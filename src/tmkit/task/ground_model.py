@@ -167,7 +167,8 @@ def holds(formula: GFormula, state: GState, derived: Container[int]) -> bool:
 class DerivedTruth:
     """The derived atoms of one state, each evaluated when a formula first asks for it
     (with the strata it depends on), so an action or goal that reads two of a task's
-    derived atoms costs two bodies, not all of them. Same answers as :func:`derive`."""
+    derived atoms costs two bodies, not all of them. Same answers as the eager fixpoint
+    over every stratum (``task.derived_order``), which the tests keep as its oracle."""
 
     __slots__ = ("_known", "_state", "_task")
 
@@ -216,21 +217,6 @@ class _Stratum:
 
     def __contains__(self, index: object) -> bool:
         return index in self._true if index in self._members else index in self._lower
-
-
-def derive(task: GroundTask, state: GState) -> frozenset[int]:
-    """The derived atoms true in ``state`` (stratum by stratum, least fixpoints); all of
-    them, where :class:`DerivedTruth` evaluates only those asked for."""
-    true: set[int] = set()
-    for component in task.derived_order:
-        changed = True
-        while changed:
-            changed = False
-            for index in component:
-                if index not in true and holds(task.derived_bodies[index], state, true):
-                    true.add(index)
-                    changed = len(component) > 1
-    return frozenset(true)
 
 
 def successor(task: GroundTask, action: GroundAction, state: GState) -> GState | None:

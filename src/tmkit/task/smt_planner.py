@@ -166,6 +166,8 @@ class SmtSession:
         self._fresh = 0
         self._cancelled = threading.Event()
         self._checking = threading.Event()
+        self._interrupter: threading.Thread | None = None  # one at a time, however often cancelled
+        self._interrupter_lock = threading.Lock()
         self._unsolvable = task.goal == GConst(False)
 
     # --- the PlanningSession protocol ------------------------------------------------
@@ -186,8 +188,14 @@ class SmtSession:
         every :data:`INTERRUPT_PERIOD` until it returns: z3 polls for interrupts only in
         some phases (a long preprocessing of new clauses can miss the first ones)."""
         self._cancelled.set()
-        if self._checking.is_set():
-            threading.Thread(target=self._interrupt, name="smt-interrupt", daemon=True).start()
+        with self._interrupter_lock:
+            if self._checking.is_set() and not (
+                self._interrupter is not None and self._interrupter.is_alive()
+            ):
+                self._interrupter = threading.Thread(
+                    target=self._interrupt, name="smt-interrupt", daemon=True
+                )
+                self._interrupter.start()
 
     def _interrupt(self) -> None:
         while self._checking.is_set():
