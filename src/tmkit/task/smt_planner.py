@@ -186,19 +186,27 @@ class SmtSession:
     def cancel(self) -> None:
         """Cancel from any thread; returns at once. A check that runs is interrupted again
         every :data:`INTERRUPT_PERIOD` until it returns: z3 polls for interrupts only in
-        some phases (a long preprocessing of new clauses can miss the first ones)."""
+        some phases (a long preprocessing of new clauses can miss the first ones). One
+        thread does that, however often this is called.
+
+        No check escapes: this sets the flag before it looks for a running check, and
+        :meth:`_check` marks its check running before it looks at the flag. The thread
+        decides to end under the lock that this takes, so a thread seen here is one that
+        will still see the next check."""
         self._cancelled.set()
         with self._interrupter_lock:
-            if self._checking.is_set() and not (
-                self._interrupter is not None and self._interrupter.is_alive()
-            ):
+            if self._checking.is_set() and self._interrupter is None:
                 self._interrupter = threading.Thread(
                     target=self._interrupt, name="smt-interrupt", daemon=True
                 )
                 self._interrupter.start()
 
     def _interrupt(self) -> None:
-        while self._checking.is_set():
+        while True:
+            with self._interrupter_lock:
+                if not self._checking.is_set():
+                    self._interrupter = None
+                    return
             self._context.interrupt()
             time.sleep(INTERRUPT_PERIOD)
 
