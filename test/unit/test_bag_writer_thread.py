@@ -4,7 +4,6 @@ stop, and after a write error keeps the error, drops the rest and still closes."
 from __future__ import annotations
 
 import os
-import threading
 from pathlib import Path
 
 from tmkit_bag.writer_thread import WriterThread
@@ -37,16 +36,11 @@ def test_batches_are_written_in_order_and_the_file_closes(tmp_path: Path) -> Non
 
 def test_a_write_error_is_kept_and_the_rest_dropped(tmp_path: Path) -> None:
     read_end, write_end = os.pipe()
-    done = threading.Event()
-
-    def drain_then_close() -> None:
-        os.read(read_end, 100)  # take the header, then go away
-        os.close(read_end)
-        done.set()
-
-    threading.Thread(target=drain_then_close).start()
+    # The header goes into the pipe's buffer; then its reader goes away. (A reader that
+    # took "the header" with one read and closed could take only the magic bytes, which
+    # are written first, and the header's own write then failed in the constructor.)
     writer = BagWriter(tmp_path / "pipe.mcap", write_end, WriterOptions(chunk_bytes=1024))
-    done.wait(10)
+    os.close(read_end)
     thread = WriterThread(writer)
     thread.add_topic(0, TopicSpec("/a", STRING))
     for i in range(20):
