@@ -1,6 +1,7 @@
 """Derived atoms evaluated on demand (:class:`DerivedTruth`) give the answers of the
-eager fixpoint (``derive`` below, the oracle) whatever the order they are asked in: on random walks
-of a recursive derived predicate over fluents (``above``) and of the delivery domain.
+eager fixpoint (``derive`` below, the oracle) whatever the order they are asked in: on
+random walks of a recursive derived predicate over fluents (``above``) and of the
+delivery domain.
 (That both agree with the lifted PDDL semantics is checked in ``test_task_grounding``.)"""
 
 from __future__ import annotations
