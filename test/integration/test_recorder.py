@@ -1,8 +1,15 @@
 """The recorder node against real publisher processes over real DDS, on the test's own
-domain: it loses nothing at 1 kHz, records latched and late topics (and action
-topics) with their QoS, closes a complete file on SIGINT and SIGTERM, leaves a file
-readable to its last chunk after SIGKILL, never overwrites, and reports an unwritable
-output or a full disk with one error and exit status 1."""
+domain: it loses nothing at 1 kHz, also when its process is held up, records latched
+and late topics (and action topics) with their QoS, closes a complete file on SIGINT
+and SIGTERM, leaves a file readable to its last chunk after SIGKILL, never overwrites,
+reports (exactly) the messages a shallow publisher dropped before they reached it, and
+reports an unwritable output or a full disk with one error and exit status 1.
+
+The publishers of the loses-nothing tests keep every message until it is acknowledged
+(``--depth 0``): what a publisher with a shallow history replaces before delivery no
+subscriber can receive, so only a keep-all publisher tests the recorder alone. (With
+the usual depth 100 at 1 kHz, a recorder held up for a tenth of a second on a busy
+machine already misses a few messages; the last test shows they are reported.)"""
 
 from __future__ import annotations
 
@@ -65,7 +72,7 @@ def test_every_published_message_is_recorded_and_the_file_closes_complete(
         tmp_path,
         counts_file,
         seconds,
-        ["--wait-for-subscribers", "--action-topics", "--sensor-topic"],
+        ["--wait-for-subscribers", "--action-topics", "--sensor-topic", "--depth", "0"],
     )
     processes.append(source)
     published = wait_for_counts(counts_file, source, 60 + seconds)
@@ -107,6 +114,75 @@ def test_every_published_message_is_recorded_and_the_file_closes_complete(
     assert feedback.schema_text.startswith(
         "unique_identifier_msgs/UUID goal_id\nPlan_Feedback feedback\n"
     )
+
+
+def _hold_up(process: NodeProcess, seconds: float) -> None:
+    """Stop every thread of ``process`` (its DDS threads too) for ``seconds``."""
+    process.popen.send_signal(signal.SIGSTOP)
+    try:
+        time.sleep(seconds)
+    finally:
+        process.popen.send_signal(signal.SIGCONT)
+
+
+def _record_with_hold_up(
+    node_env: dict[str, str],
+    processes: list[NodeProcess],
+    tmp_path: Path,
+    depth: int,
+    hold_up_s: float,
+) -> tuple[dict[str, int], dict[str, list], str]:
+    """Record 3 s of 1 kHz /joint_states and /tf from publishers of history ``depth``
+    (0: keep all) with the recorder held up for ``hold_up_s`` after 1 s: what was
+    published, what the file holds, and the recorder's log."""
+    output = tmp_path / "run.mcap"
+    recorder = start_recorder(node_env, tmp_path, output)
+    processes.append(recorder)
+    wait_for_log(recorder, r"recording to ", 30)
+    counts_file = tmp_path / "counts.json"
+    source = start_source(
+        node_env, tmp_path, counts_file, 3.0, ["--wait-for-subscribers", "--depth", str(depth)]
+    )
+    processes.append(source)
+    wait_for_log(source, r"publishing", 30)
+    time.sleep(1.0)
+    _hold_up(recorder, hold_up_s)
+    published = wait_for_counts(counts_file, source, 60)
+    assert recorder.stop(signal.SIGINT, timeout=30) == 0, log_of(recorder)
+    assert open_recording(output).complete
+    return published, messages_by_topic(output), log_of(recorder)
+
+
+def test_a_recorder_held_up_loses_nothing_of_a_publisher_that_keeps_it(
+    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path
+) -> None:
+    # Half a second: 500 messages per topic, which the recorder's history (1000) holds
+    # when DDS delivers them at once after the hold-up.
+    published, topics, log = _record_with_hold_up(node_env, processes, tmp_path, 0, 0.5)
+    for topic in ("/joint_states", "/tf"):
+        assert len(topics[topic]) == published[topic], f"{topic}: {published[topic]} published"
+        _assert_contiguous(topics[topic], topic)
+    assert "lost" not in log
+
+
+def test_what_a_shallow_publisher_drops_is_reported_lost_exactly(
+    node_env: dict[str, str], processes: list[NodeProcess], tmp_path: Path
+) -> None:
+    # Held up for 1 s, the recorder acknowledges nothing while 1000 messages per topic
+    # are published into a history of 100: DDS replaces most of them undelivered.
+    published, topics, log = _record_with_hold_up(node_env, processes, tmp_path, 100, 1.0)
+    closing = re.search(r"closed .*: \d+ messages .*; (\d+) lost before reaching it \((.*)\)", log)
+    assert closing, log
+    lost = {topic: int(n) for topic, n in re.findall(r"(/\S+) (\d+)", closing.group(2))}
+    assert set(lost) == {"/joint_states", "/tf"}
+    assert int(closing.group(1)) == sum(lost.values())
+    for topic in ("/joint_states", "/tf"):
+        assert lost[topic] >= 500, f"{topic}: {lost[topic]} lost"
+        assert len(topics[topic]) + lost[topic] == published[topic], topic
+        sequences = [m.sequence for m in topics[topic]]
+        assert sequences == sorted(sequences) and sequences[-1] == published[topic]
+        warning = rf"\[WARN\].*{topic}: \d+ messages lost before they reached the recorder"
+        assert re.search(warning, log)
 
 
 def test_after_sigkill_the_file_reads_back_to_its_last_chunk(

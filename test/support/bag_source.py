@@ -9,7 +9,8 @@ It publishes, on the domain of its environment:
 - ``/joint_states`` (``sensor_msgs/JointState``, the 17 actuated Baxter joints) at
   ``--rate`` Hz, reliable, depth 100;
 - ``/tf`` (``tf2_msgs/TFMessage``, 3 transforms) at ``--tf-rate`` Hz, reliable, depth 100
-  (the /tf convention);
+  (the /tf convention); with ``--depth N`` both keep N messages instead, with
+  ``--depth 0`` every message until all subscribers have acknowledged it (keep all);
 - with ``--sensor-topic``, ``/imu/data`` (``sensor_msgs/Imu``) at 100 Hz with the sensor
   data QoS (best effort, depth 5), as IMU and camera drivers publish;
 - with ``--action-topics``, what an action server of ``tmkit_interfaces/action/Plan``
@@ -66,13 +67,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--wait-for-subscribers", action="store_true")
     parser.add_argument("--action-topics", action="store_true")
     parser.add_argument("--sensor-topic", action="store_true")
+    parser.add_argument(
+        "--depth", type=int, default=100, help="history of the reliable streams; 0 keeps all"
+    )
     args = parser.parse_args(argv)
 
     import rclpy
     from action_msgs.msg import GoalStatus, GoalStatusArray
     from geometry_msgs.msg import TransformStamped
     from rclpy.duration import Duration
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+    from rclpy.qos import (
+        DurabilityPolicy,
+        HistoryPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+        qos_profile_sensor_data,
+    )
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import Imu, JointState
     from std_msgs.msg import String
@@ -90,7 +100,12 @@ def main(argv: list[str] | None = None) -> int:
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL,
     )
-    stream = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    if args.depth > 0:
+        stream = QoSProfile(depth=args.depth, reliability=ReliabilityPolicy.RELIABLE)
+    else:
+        stream = QoSProfile(
+            history=HistoryPolicy.KEEP_ALL, depth=1, reliability=ReliabilityPolicy.RELIABLE
+        )
     description_pub = node.create_publisher(String, "/robot_description", latched)
     joint_pub = node.create_publisher(JointState, "/joint_states", stream)
     tf_pub = node.create_publisher(TFMessage, "/tf", stream)

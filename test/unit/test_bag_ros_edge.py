@@ -1,5 +1,7 @@
 """QoS profiles cross the rclpy edge unchanged; message classes are found for every
-kind of type name a topic can have; type hashes print as RIHS01_<hex>."""
+kind of type name a topic can have; type hashes print as RIHS01_<hex>; a
+subscription's lost messages are polled without an executor. (That DDS's lost count
+is exact is shown across processes, in test/integration/test_recorder.py.)"""
 
 from __future__ import annotations
 
@@ -10,7 +12,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from rclpy.type_hash import TypeHash
-from tmkit_bag.ros_edge import from_rclpy_qos, message_class, one_line, to_rclpy_qos, type_hash_text
+from tmkit_bag.ros_edge import (
+    LostMessages,
+    from_rclpy_qos,
+    message_class,
+    one_line,
+    take_serialized,
+    to_rclpy_qos,
+    type_hash_text,
+)
 from tmkit_bag.stop import StopRequest
 
 from tmkit.bag import INFINITE, BagError, Durability, Liveliness, QosProfile, Reliability
@@ -87,3 +97,33 @@ def test_a_signal_ends_a_sleep_early() -> None:
         signal.signal(signal.SIGALRM, signal.SIG_DFL)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+def test_lost_messages_are_polled_and_none_are_lost_in_order(ros_domain: int) -> None:
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain)
+    try:
+        node = rclpy.create_node("lost_probe", context=context, enable_rosout=False)
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        subscription = node.create_subscription(String, "/probe", lambda _m: None, qos, raw=True)
+        lost = LostMessages(subscription)
+        publisher = node.create_publisher(String, "/probe", qos)
+        deadline = time.monotonic() + 10.0
+        while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        for i in range(50):
+            publisher.publish(String(data=str(i)))
+        received: list[bytes] = []
+        while len(received) < 50 and time.monotonic() < deadline:
+            received += [data for data, _ in take_serialized(subscription)]
+            time.sleep(0.01)
+        assert len(received) == 50
+        assert lost.take() == 0 and lost.take() == 0
+        lost.destroy()
+        node.destroy_node()  # the subscription goes after its event handle
+    finally:
+        rclpy.try_shutdown(context=context)

@@ -10,6 +10,14 @@ seconds and hands it to the writer thread, which compresses and writes chunks
 (``chunk_bytes`` / ``chunk_seconds``, ``compression``). So DDS callbacks never wait
 for the disk, and a burst costs one wake-up, not one per message.
 
+A reliable publisher's messages can still be lost before they reach the recorder: when
+it keeps a shallow history (``depth`` 10 or 100 is usual) and the recorder's process is
+held up longer than that history lasts, DDS replaces messages the recorder has not yet
+acknowledged (best-effort messages may be dropped at any time). No subscriber can get
+those back. The recorder says so instead of leaving silent gaps: it takes DDS's
+message-lost status of each subscription every second, warns per topic, and counts
+them in the closing line.
+
 Parameters (see ``config/recorder.yaml``): ``output`` (never overwritten: the next
 free name ``run_1.mcap``... is taken), ``include``, ``exclude`` (regular expressions
 over whole topic names), ``compression`` (zstd, lz4, none), ``chunk_bytes``,
@@ -49,6 +57,7 @@ from tmkit.bag import (
     unknown_definition,
 )
 from tmkit_bag.ros_edge import (
+    LostMessages,
     from_rclpy_qos,
     message_class,
     one_line,
@@ -62,6 +71,8 @@ from tmkit_bag.writer_thread import Batch, WriterThread
 EXIT_OK, EXIT_FAILED, EXIT_BAD_PARAMETERS = 0, 1, 2
 #: Queued batches (one per take_period) above which the recorder warns: about 10 s.
 BACKLOG_WARNING = 2000
+#: Seconds between two checks for lost messages (so at most one warning per topic).
+LOST_CHECK_PERIOD_S = 1.0
 
 
 class Recorder(Node):
@@ -95,6 +106,8 @@ class Recorder(Node):
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self._definition_source = DefinitionSource(prefixes_from_environment(os.environ))
         self._taps: list[tuple[int, Subscription]] = []
+        self.lost: dict[str, int] = {}  # topic: messages DDS reported lost before delivery
+        self._lost_events: list[tuple[str, LostMessages]] = []
         self._topic_ids: dict[str, int] = {}
         self._ignored_topics: set[str] = set()
         self._writer_thread: WriterThread | None = None
@@ -122,6 +135,7 @@ class Recorder(Node):
         self._writer_thread = WriterThread(writer)
         self.create_timer(self.discovery_period_s, self.discover)
         self.create_timer(self.take_period_s, self.take)
+        self.create_timer(LOST_CHECK_PERIOD_S, self.check_lost)
         self.discover()
         return writer.path
 
@@ -180,9 +194,23 @@ class Recorder(Node):
             msg_type, topic, lambda _msg: None, to_rclpy_qos(qos), raw=True
         )
         self._taps.append((topic_id, subscription))
+        self._lost_events.append((topic, LostMessages(subscription)))
         self._topic_ids[topic] = topic_id
         latched = " (latched)" if qos.latched else ""
         self.get_logger().info(f"recording {topic} [{type_name}]{latched}")
+
+    def check_lost(self) -> None:
+        """Count (and warn of) the messages DDS reported lost since the last check."""
+        for topic, event in self._lost_events:
+            lost = event.take()
+            if lost <= 0:
+                continue
+            self.lost[topic] = self.lost.get(topic, 0) + lost
+            self.get_logger().warning(
+                f"{topic}: {self.lost[topic]} messages lost before they reached the "
+                "recorder so far: the publisher's history was overwritten before the "
+                "recorder received them, or they were sent best effort"
+            )
 
     def take(self) -> None:
         """Hand everything waiting in the subscriptions to the writer thread."""
@@ -212,16 +240,23 @@ class Recorder(Node):
         if self._writer_thread is None:
             return "nothing was recorded"
         self.take()
+        self.check_lost()
         failure = self._writer_thread.stop()
         if failure is not None:
             raise failure
         writer = self._writer_thread.writer
-        return (
+        closed = (
             f"closed {writer.path}: {writer.counts.messages} messages on "
             f"{len(self._topic_ids)} topics in {writer.counts.chunks} chunks"
         )
+        if not self.lost:
+            return closed
+        per_topic = ", ".join(f"{topic} {n}" for topic, n in sorted(self.lost.items()))
+        return f"{closed}; {sum(self.lost.values())} lost before reaching it ({per_topic})"
 
     def destroy_node(self) -> None:
+        for _, event in self._lost_events:
+            event.destroy()
         self._taps_node.destroy_node()
         super().destroy_node()
 

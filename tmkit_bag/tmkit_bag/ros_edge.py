@@ -8,6 +8,8 @@ from collections.abc import Iterator
 from typing import Any
 
 from rclpy.duration import Duration, Infinite
+from rclpy.event_handler import QoSSubscriptionEventType
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.qos import (
     DurabilityPolicy,
     HistoryPolicy,
@@ -108,3 +110,30 @@ def take_serialized(subscription: Subscription) -> Iterator[tuple[bytes, dict[st
         if taken is None:
             return
         yield taken[0], taken[1]
+
+
+class LostMessages:
+    """The messages DDS reports lost before they reached one subscription, polled.
+
+    rclpy's event callbacks wait on the subscription's DDS status condition, which
+    also wakes for every arriving message: an executor waiting on them would wake at
+    the message rate. This takes the message-lost status directly instead (what
+    rclpy's event handler does once the wait set says it is ready), so it costs
+    nothing between polls.
+    """
+
+    def __init__(self, subscription: Subscription) -> None:
+        handle = subscription.handle
+        with handle:
+            self._event = rclpy_implementation.EventHandle(
+                handle, QoSSubscriptionEventType.RCL_SUBSCRIPTION_MESSAGE_LOST
+            )
+
+    def take(self) -> int:
+        """Messages lost since the last call."""
+        with self._event:
+            status = self._event.take_event()
+        return int(status.total_count_change) if status is not None else 0
+
+    def destroy(self) -> None:
+        self._event.destroy_when_not_in_use()
