@@ -50,7 +50,9 @@ def recorded_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
         recorder = start_recorder(env, tmp, tmp / "run.mcap", chunk_seconds=0.5)
         try:
             wait_for_log(recorder, r"recording to ", 30)
-            source = start_source(env, tmp, tmp / "counts.json", 2.0, ["--wait-for-subscribers"])
+            source = start_source(
+                env, tmp, tmp / "counts.json", 2.0, ["--wait-for-subscribers", "--depth", "0"]
+            )
             try:
                 published = wait_for_counts(tmp / "counts.json", source, 60)
                 assert recorder.stop(signal.SIGINT, timeout=30) == 0

@@ -5,9 +5,10 @@ and SIGTERM, leaves a file readable to its last chunk after SIGKILL, never overw
 reports (exactly) the messages a shallow publisher dropped before they reached it, and
 reports an unwritable output or a full disk with one error and exit status 1.
 
-The publishers of the loses-nothing tests keep every message until it is acknowledged
-(``--depth 0``): what a publisher with a shallow history replaces before delivery no
-subscriber can receive, so only a keep-all publisher tests the recorder alone. (With
+The publishers keep every message until it is acknowledged (``--depth 0``), but for the
+test of reported losses: what a publisher with a shallow history replaces before
+delivery no subscriber can receive, so only a keep-all publisher tests the recorder
+alone. (With
 the usual depth 100 at 1 kHz, a recorder held up for a tenth of a second on a busy
 machine already misses a few messages; the last test shows they are reported.)"""
 
@@ -193,7 +194,11 @@ def test_after_sigkill_the_file_reads_back_to_its_last_chunk(
     processes.append(recorder)
     wait_for_log(recorder, r"recording to ", 30)
     source = start_source(
-        node_env, tmp_path, tmp_path / "counts.json", 20.0, ["--wait-for-subscribers"]
+        node_env,
+        tmp_path,
+        tmp_path / "counts.json",
+        20.0,
+        ["--wait-for-subscribers", "--depth", "0"],
     )
     processes.append(source)
     wait_for_log(source, r"publishing", 30)
@@ -283,7 +288,11 @@ def test_a_full_disk_keeps_what_was_recorded_and_exits_1(
     processes.append(recorder)
     wait_for_log(recorder, r"recording to ", 30)
     source = start_source(
-        node_env, tmp_path, tmp_path / "counts.json", 30.0, ["--wait-for-subscribers"]
+        node_env,
+        tmp_path,
+        tmp_path / "counts.json",
+        30.0,
+        ["--wait-for-subscribers", "--depth", "0"],
     )
     processes.append(source)
     assert wait_for_exit(recorder, 60) == 1
