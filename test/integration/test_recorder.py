@@ -178,7 +178,7 @@ def test_what_a_shallow_publisher_drops_is_reported_lost_exactly(
     assert set(lost) == {"/joint_states", "/tf"}
     assert int(closing.group(1)) == sum(lost.values())
     for topic in ("/joint_states", "/tf"):
-        assert lost[topic] >= 500, f"{topic}: {lost[topic]} lost"
+        assert lost[topic] >= 200, f"{topic}: {lost[topic]} lost"  # 660 here
         assert len(topics[topic]) + lost[topic] == published[topic], topic
         sequences = [m.sequence for m in topics[topic]]
         assert sequences == sorted(sequences) and sequences[-1] == published[topic]

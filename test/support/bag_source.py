@@ -22,7 +22,7 @@ matched subscription (so a recorder's discovery delay loses nothing). It publish
 ``--duration`` seconds on absolute deadlines, waits until every reliable message is
 acknowledged, writes the number of messages it published per topic to ``--counts``
 (JSON, atomically), then keeps running (the latched message stays available) until
-SIGINT or SIGTERM.
+SIGINT or SIGTERM. Stopped before the end, it writes no counts.
 
     python test/support/bag_source.py --duration 5 --counts out/counts.json
 """
@@ -187,6 +187,10 @@ def main(argv: list[str] | None = None) -> int:
         if sleep_for > 0.0002:
             time.sleep(sleep_for - 0.0001)
 
+    if stopped[0]:  # stopped before the end: no counts (and no wait for a dead reader)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return 0
     for publisher in (*periodic, description_pub):
         publisher.wait_for_all_acked(Duration(seconds=10.0))
     _write_atomically(args.counts, json.dumps(counts, indent=2, sort_keys=True))
