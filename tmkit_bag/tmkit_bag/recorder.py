@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from rclpy.event_handler import UnsupportedEventTypeError
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -194,7 +195,13 @@ class Recorder(Node):
             msg_type, topic, lambda _msg: None, to_rclpy_qos(qos), raw=True
         )
         self._taps.append((topic_id, subscription))
-        self._lost_events.append((topic, LostMessages(subscription)))
+        try:
+            self._lost_events.append((topic, LostMessages(subscription)))
+        except UnsupportedEventTypeError:
+            self.get_logger().warning(
+                f"{topic}: this RMW does not report lost messages; gaps go unreported",
+                once=True,
+            )
         self._topic_ids[topic] = topic_id
         latched = " (latched)" if qos.latched else ""
         self.get_logger().info(f"recording {topic} [{type_name}]{latched}")

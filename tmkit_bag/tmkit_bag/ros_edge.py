@@ -115,11 +115,13 @@ def take_serialized(subscription: Subscription) -> Iterator[tuple[bytes, dict[st
 class LostMessages:
     """The messages DDS reports lost before they reached one subscription, polled.
 
-    rclpy's event callbacks wait on the subscription's DDS status condition, which
-    also wakes for every arriving message: an executor waiting on them would wake at
-    the message rate. This takes the message-lost status directly instead (what
-    rclpy's event handler does once the wait set says it is ready), so it costs
-    nothing between polls.
+    With rclpy's event callbacks, the recorder's executor woke at the message rate
+    (92 % of a core against 18 % at 2 kHz of messages, on Fast DDS). This takes the
+    message-lost status directly instead (what rclpy's event handler does once the
+    wait set says it is ready), so it costs nothing between polls.
+
+    Raises rclpy's ``UnsupportedEventTypeError`` when the RMW does not report lost
+    messages.
     """
 
     def __init__(self, subscription: Subscription) -> None:
