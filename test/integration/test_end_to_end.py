@@ -204,7 +204,7 @@ def test_a_blocksworld_problem_is_planned_executed_and_recorded(
 @pytest.mark.parametrize(
     "window_s",
     [
-        pytest.param(12.0, id="last-12-s"),
+        pytest.param(4.0, id="from-the-last-release"),
         pytest.param(None, id="whole", marks=pytest.mark.slow),  # 1-2 min more
     ],
 )
@@ -218,11 +218,15 @@ def test_the_recording_replays_into_an_equal_recording(
     """The run's recording played by the player node (its own /clock off: the recorded
     one is played) into a second recorder on an empty domain: the same topics and
     types, every message with the same bytes in the same order, with its timing. In CI
-    the last ``window_s`` of the run (the last stack and release, the latched state
-    before it); with --run-slow the whole run at twice the speed."""
+    from ``window_s`` before the run's last release to its end (and the latched state
+    before it): how long the run goes on after it depends on the machine's speed;
+    with --run-slow the whole run at twice the speed."""
     opened = open_recording(sussman.recording)
     duration_s = (opened.end_ns - opened.start_ns) / 1e9
-    offset_s = 0.0 if window_s is None else round(max(0.0, duration_s - window_s), 3)
+    released_s = (
+        messages_by_topic(sussman.recording)["/scene/reparent"][-1].log_time_ns - opened.start_ns
+    ) / 1e9
+    offset_s = 0.0 if window_s is None else round(max(0.0, released_s - window_s), 3)
     rate = 1.0 if window_s is not None else 2.0
     again = tmp_path / "again.mcap"
     recorder = start_recorder(

@@ -466,6 +466,13 @@ def test_a_simulation_killed_mid_motion_fails_it_and_holds(
     up = graph.wait_restarted("sim", RESTART_S, ups)
     figure("simulation killed -> up again", up - killed)
     client.spin_until(lambda: not states[-1].fault, 30.0, "the fault to clear")
+    # The new simulation starts from its initial pose and its servos bring the arm to
+    # the held command; a motion starts once they have (slower on a busy machine).
+    client.spin_until(
+        lambda: max(map(abs, states[-1].error.positions), default=1.0) < 0.05,
+        60.0,
+        "the restarted simulation's arm at the held position",
+    )
     go_neutral(client)  # it moves again with the new simulation
     np.testing.assert_allclose(joints.right_arm()[:4], NEUTRAL4, atol=0.02)
     assert graph.popen.poll() is None  # the graph never stopped
