@@ -223,9 +223,8 @@ def test_the_recording_replays_into_an_equal_recording(
     with --run-slow the whole run at twice the speed."""
     opened = open_recording(sussman.recording)
     duration_s = (opened.end_ns - opened.start_ns) / 1e9
-    released_s = (
-        messages_by_topic(sussman.recording)["/scene/reparent"][-1].log_time_ns - opened.start_ns
-    ) / 1e9
+    original = messages_by_topic(sussman.recording)
+    released_s = (original["/scene/reparent"][-1].log_time_ns - opened.start_ns) / 1e9
     offset_s = 0.0 if window_s is None else round(max(0.0, released_s - window_s), 3)
     rate = 1.0 if window_s is not None else 2.0
     again = tmp_path / "again.mcap"
@@ -248,7 +247,6 @@ def test_the_recording_replays_into_an_equal_recording(
     assert wait_for_exit(player, (duration_s - offset_s) / rate + 120.0) == 0, log_of(player)
     assert recorder.stop(signal.SIGINT, timeout=30) == 0
 
-    original = messages_by_topic(sussman.recording)
     replayed = messages_by_topic(again)
     latched = {
         c.topic

@@ -8,9 +8,9 @@ reports an unwritable output or a full disk with one error and exit status 1.
 The publishers keep every message until it is acknowledged (``--depth 0``), but for the
 test of reported losses: what a publisher with a shallow history replaces before
 delivery no subscriber can receive, so only a keep-all publisher tests the recorder
-alone. (With
-the usual depth 100 at 1 kHz, a recorder held up for a tenth of a second on a busy
-machine already misses a few messages; the last test shows they are reported.)"""
+alone. (With the usual depth 100 at 1 kHz, a recorder held up for a tenth of a second
+on a busy machine already misses a few messages; the last test shows they are
+reported.)"""
 
 from __future__ import annotations
 
